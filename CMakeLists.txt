@@ -1,0 +1,27 @@
+# cms-ik: real-time inverse kinematics for a robot-arm motion simulator.
+# Top-level build: the portable core, the firmware executable and the tests.
+cmake_minimum_required(VERSION 3.25)
+project(cms_ik VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CMS_BUILD_TESTS "Build the test suite" ON)
+option(CMS_WERROR "Treat warnings in project code as errors" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(cms_warnings)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_subdirectory(core)
+add_subdirectory(firmware)
+
+if(CMS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,23 @@
+# cms_core: the allocation-free, exception-free IK library (no OS headers, no I/O).
+add_library(cms_core STATIC
+  src/robot_model.cpp
+  src/kinematics.cpp
+  src/velocity_box.cpp
+  src/joint_limit.cpp
+  src/task_priority.cpp
+  src/ik_step.cpp
+  src/status.cpp)
+add_library(cms::core ALIAS cms_core)
+target_include_directories(cms_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cms_core PUBLIC Eigen3::Eigen)
+# Eigen must never fall back to the heap behind our back: fixed sizes only.
+target_compile_definitions(cms_core PUBLIC EIGEN_NO_AUTOMATIC_RESIZING)
+cms_set_warnings(cms_core)
+
+# Proof that the core needs neither exceptions nor RTTI: the same sources,
+# compiled with both switched off (built by default, so a regression fails the build).
+add_library(cms_core_noexcept STATIC $<TARGET_PROPERTY:cms_core,SOURCES>)
+target_include_directories(cms_core_noexcept PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(cms_core_noexcept PUBLIC Eigen3::Eigen)
+target_compile_options(cms_core_noexcept PRIVATE -fno-exceptions -fno-rtti)
+cms_set_warnings(cms_core_noexcept)

@@ -1,0 +1,58 @@
+// The one place the robot's geometry, limits and the IK's tuning live.
+// paper_default() holds the values of the paper and of shared/design/robot-model.md.
+#pragma once
+
+#include "cms/core/types.hpp"
+
+namespace cms::core {
+
+inline constexpr double kPi = 3.14159265358979323846;
+constexpr double deg2rad(double deg) noexcept { return deg * kPi / 180.0; }
+constexpr double rad2deg(double rad) noexcept { return rad * 180.0 / kPi; }
+
+//! Serial chain: each joint is a fixed offset in the parent frame, then a
+//! rotation about its local unit axis. SI units throughout.
+struct RobotModel {
+  std::array<Vec3, kJoints> joint_origin_m;  //!< offset of joint i from joint i-1 (parent frame)
+  std::array<Vec3, kJoints> joint_axis;      //!< local rotation axis of joint i (unit)
+  Vec3 flange_offset_m;                      //!< flange origin in the frame of joint 6
+  Vec3 head_offset_m;                        //!< pilot head F_P in the flange frame (no rotation)
+  Vec6 q_min_rad;
+  Vec6 q_max_rad;
+  Vec6 qd_max_rad_s;
+  Vec6 qdd_max_rad_s2;
+};
+
+//! How Fig. 3 treats a command whose supporting line misses the box B3.
+enum class ScalingPolicy : std::uint8_t {
+  IncrementScaling = 0,  //!< paper's choice: scale the increment u_{k+1} - u_k
+  ClosestPoint = 1,      //!< paper's alternative: point of B3 closest to the line
+};
+
+//! Tuning of the IK cycle (paper Sec. IV and V).
+struct IkParams {
+  double Ts_s;                   //!< control period
+  double epsilon;                //!< eq. (7): size of the singular region
+  double lambda_max;             //!< eq. (7): maximum damping
+  Vec6 K_per_s;                  //!< CLIK gains, task order [R, alpha, z, roll, pitch, yaw]
+  ScalingPolicy scaling;         //!< Fig. 3 policy for the non-intersecting case
+  bool compensate_locked;        //!< eq. (10) on/off (Fig. 7b comparison)
+  double stop_alpha;             //!< last-moment stop: fraction of q_ddot_max used, (0, 1]
+  double stop_margin_rad;        //!< last-moment stop: margin delta before the limit
+  double R_min_m;                //!< below this radius T(xi) uses R_min (alpha undefined at 0)
+  double cos_pitch_min;          //!< below this |cos(theta)| E(eta)^-1 uses it (gimbal lock)
+};
+
+struct ControllerConfig {
+  RobotModel robot;
+  IkParams ik;
+};
+
+//! KUKA KR 500 R2830 geometry with the calibrated head frame, the paper's
+//! limits, Ts = 12 ms, eps = lambda_max = 0.2, K = 10 1/s.
+ControllerConfig paper_default() noexcept;
+
+//! The paper's Section V start configuration q0 = [0, -90, 70, 0, 20, 0] deg.
+Vec6 paper_q0() noexcept;
+
+}  // namespace cms::core

@@ -1,0 +1,162 @@
+// The IK cycle of Sec. IV: CLIK + task priority (5), Fig. 3 scaling,
+// last-moment locking (8)-(9) with compensation (10); bounded work per call.
+#include "cms/core/ik_step.hpp"
+
+#include "cms/core/angles.hpp"
+#include "cms/core/jacobi_svd.hpp"
+#include "cms/core/joint_limit.hpp"
+#include "cms/core/task_priority.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cms::core {
+namespace {
+
+bool all_finite(const Vec6& v) noexcept {
+  for (int i = 0; i < kJoints; ++i) {
+    if (!std::isfinite(v(i))) return false;
+  }
+  return true;
+}
+
+//! The safe command without a usable measurement: decelerate to rest at the
+//! full admissible rate (from a state inside the caps this stops inside the range).
+Vec6 brake_to_rest(const RobotModel& m, double Ts, const Vec6& u_prev) noexcept {
+  const JointBox box = velocity_box(m, Ts, u_prev);
+  return Vec6::Zero().cwiseMax(box.lo).cwiseMin(box.hi);
+}
+
+//! CLIK task velocity w = r_d_dot + K (r_d - r), angle errors wrapped.
+Vec6 clik_rate(const IkParams& p, const Vec6& r_d, const Vec6& rd_dot, const Vec6& r) noexcept {
+  Vec6 e = r_d - r;
+  e(1) = wrap_angle(e(1));
+  for (int i = 3; i < kTask; ++i) e(i) = wrap_angle(e(i));
+  Vec6 w = rd_dot + p.K_per_s.cwiseProduct(e);
+  return w.cwiseMax(Vec6::Constant(-kMaxTaskRate)).cwiseMin(Vec6::Constant(kMaxTaskRate));
+}
+
+}  // namespace
+
+IkOutput ik_step(const ControllerConfig& cfg, const IkInput& in, IkState& st) noexcept {
+  const RobotModel& m = cfg.robot;
+  const IkParams& p = cfg.ik;
+  IkOutput out;
+  IkDiagnostics& d = out.diag;
+  Status status = kStatusOk;
+
+  // Our own previous command is trusted only inside B1.
+  Vec6 u_prev = in.u_prev_rad_s;
+  for (int i = 0; i < kJoints; ++i) {
+    const double lim = m.qd_max_rad_s(i);
+    if (!std::isfinite(u_prev(i)) || std::fabs(u_prev(i)) > lim) {
+      status |= kPrevCommandInvalid;
+      u_prev(i) = std::isfinite(u_prev(i)) ? std::clamp(u_prev(i), -lim, lim) : 0.0;
+    }
+  }
+
+  // Measurement.
+  if (!all_finite(in.q_meas_rad)) {
+    status |= kMeasRejected;
+    out.u_rad_s = brake_to_rest(m, p.Ts_s, u_prev);
+    if (st.have_q) st.q_est_rad += p.Ts_s * out.u_rad_s;
+    d.r = st.have_q ? task_value(m, st.q_est_rad) : Vec6::Constant(0.0);
+    d.r_d = st.r_d_held;
+    d.status = status;
+    return out;
+  }
+  const Vec6 q = in.q_meas_rad;
+  st.q_est_rad = q;
+  st.have_q = true;
+  for (int i = 0; i < kJoints; ++i) {
+    if (q(i) < m.q_min_rad(i) || q(i) > m.q_max_rad(i)) status |= kOutsideLimits;
+  }
+
+  const TaskKinematics tk = task_kinematics(m, p, q);
+  status |= tk.flags;
+
+  // Reference: a non-finite sample is rejected and the last valid one held.
+  Vec6 r_d;
+  Vec6 rd_dot = Vec6::Zero();
+  const bool ref_ok = in.has_reference && all_finite(in.r_d) && all_finite(in.rd_dot);
+  if (ref_ok) {
+    r_d = in.r_d;
+    rd_dot = in.rd_dot;
+    st.r_d_held = r_d;
+    st.have_reference = true;
+  } else {
+    if (in.has_reference) status |= kRefRejected;
+    if (st.have_reference) {
+      r_d = st.r_d_held;
+    } else {
+      status |= kNoReference;
+      r_d = tk.r;  // stay where we are
+    }
+  }
+  d.r = tk.r;
+  d.r_d = r_d;
+
+  const Vec6 w = clik_rate(p, r_d, rd_dot, tk.r);
+
+  // eq. (5) with all joints free, then Fig. 3.
+  const TaskPriorityResult tp = task_priority(tk.J, w, kAllJoints, p.epsilon, p.lambda_max);
+  d.sigma_P = tp.sigma_P;
+  d.sigma_S = tp.sigma_S;
+  d.sigma_T = min_singular_value(jacobi_svd(tk.J));
+  Vec6 u_tp = tp.u;
+  if (!all_finite(u_tp)) u_tp.setZero();  // unreachable with finite J and w; belt and braces
+
+  const JointBox box = velocity_box(m, p.Ts_s, u_prev);
+  const JointBox caps = position_caps(m, p, q);
+  ScaleResult sc = scale_into_box(u_tp, u_prev, box, kAllJoints, p.scaling);
+  const Vec6 u_tilde = sc.u;  // ũ of the paper: what (5) + scaling asks for
+
+  // Last-moment stop (eqs. 8-9): a joint whose ũ exceeds its cap is locked and
+  // held at the cap (C2); it unlocks as soon as ũ is back within it (C2 -> C1).
+  // Each pass locks at least one more joint, so at most kJoints passes.
+  Vec6 u = u_tilde;
+  JointMask locked = 0;
+  Vec6 u_locked = Vec6::Zero();
+  for (int pass = 0; pass < kJoints; ++pass) {
+    JointMask newly = 0;
+    for (int i = 0; i < kJoints; ++i) {
+      if (!has_joint(locked, i) && (u(i) > caps.hi(i) || u(i) < caps.lo(i))) {
+        newly = static_cast<JointMask>(newly | (1U << i));
+      }
+    }
+    if (newly == 0) break;
+    locked = static_cast<JointMask>(locked | newly);
+    for (int i = 0; i < kJoints; ++i) {
+      if (!has_joint(newly, i)) continue;
+      const double target = u(i) > caps.hi(i) ? caps.hi(i) : caps.lo(i);
+      u_locked(i) = std::clamp(target, box.lo(i), box.hi(i));
+      if (u_locked(i) != target) status |= kBrakeSaturated;  // arrives too fast: full braking
+    }
+    const auto free = static_cast<JointMask>(kAllJoints & ~locked);
+    Vec6 u_free = u_tilde;
+    if (p.compensate_locked && free != 0) {
+      // eq. (10): the free joints solve for w - J_L u_L.
+      Vec6 uL = Vec6::Zero();
+      for (int i = 0; i < kJoints; ++i) {
+        if (has_joint(locked, i)) uL(i) = u_locked(i);
+      }
+      u_free = task_priority(tk.J, w - tk.J * uL, free, p.epsilon, p.lambda_max).u;
+      if (!all_finite(u_free)) u_free.setZero();
+      ++d.lock_passes;
+    }
+    sc = scale_into_box(u_free, u_prev, box, free, p.scaling);
+    for (int i = 0; i < kJoints; ++i) u(i) = has_joint(locked, i) ? u_locked(i) : sc.u(i);
+  }
+
+  // The command lies in B3 by construction; clamping removes rounding only.
+  out.u_rad_s = box.clamp(u);
+  d.scale = sc.scale;
+  d.scale_case = sc.kase;
+  d.locked = locked;
+  if (locked != 0) status |= kJointLocked;
+  if (sc.kase != ScaleCase::Inside) status |= kVelocityScaled;
+  d.status = status;
+  return out;
+}
+
+}  // namespace cms::core

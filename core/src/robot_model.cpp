@@ -1,0 +1,46 @@
+// Built-in configuration: the paper's limits and tuning, the KR 500 geometry
+// and calibrated head frame of shared/design/robot-model.md.
+#include "cms/core/robot_model.hpp"
+
+namespace cms::core {
+namespace {
+
+Vec6 deg6(double a, double b, double c, double d, double e, double f) noexcept {
+  Vec6 v;
+  v << deg2rad(a), deg2rad(b), deg2rad(c), deg2rad(d), deg2rad(e), deg2rad(f);
+  return v;
+}
+
+}  // namespace
+
+ControllerConfig paper_default() noexcept {
+  ControllerConfig c;
+  RobotModel& m = c.robot;
+  m.joint_origin_m = {Vec3(0.0, 0.0, 0.0),   Vec3(0.500, 0.0, 1.045), Vec3(1.300, 0.0, 0.0),
+                      Vec3(0.0, 0.0, -0.055), Vec3(1.025, 0.0, 0.0),   Vec3(0.0, 0.0, 0.0)};
+  m.joint_axis = {Vec3(0.0, 0.0, -1.0), Vec3(0.0, 1.0, 0.0), Vec3(0.0, 1.0, 0.0),
+                  Vec3(-1.0, 0.0, 0.0), Vec3(0.0, 1.0, 0.0), Vec3(-1.0, 0.0, 0.0)};
+  m.flange_offset_m = Vec3(0.290, 0.0, 0.0);
+  m.head_offset_m = Vec3(-0.042, 0.0, 1.0861);
+  m.q_min_rad = deg6(-130, -128, -30, -180, -58, -180);
+  m.q_max_rad = deg6(130, -42, 78, 180, 58, 180);
+  m.qd_max_rad_s = deg6(69, 57, 69, 76, 76, 120);
+  m.qdd_max_rad_s2 = deg6(98, 70, 128, 33, 95, 77);
+
+  IkParams& k = c.ik;
+  k.Ts_s = 0.012;
+  k.epsilon = 0.2;
+  k.lambda_max = 0.2;
+  k.K_per_s = Vec6::Constant(10.0);
+  k.scaling = ScalingPolicy::IncrementScaling;
+  k.compensate_locked = true;
+  k.stop_alpha = 1.0;
+  k.stop_margin_rad = 0.0;
+  k.R_min_m = 0.05;
+  k.cos_pitch_min = 0.05;
+  return c;
+}
+
+Vec6 paper_q0() noexcept { return deg6(0, -90, 70, 0, 20, 0); }
+
+}  // namespace cms::core

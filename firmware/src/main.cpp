@@ -1,0 +1,2 @@
+// cms-ik entry point (placeholder).
+int main() { return 0; }
