@@ -19,4 +19,6 @@ function(cms_add_test)
 endfunction()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/tests.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/unit/oracle_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/unit/alloc_property_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/integration/tests.cmake OPTIONAL)
