@@ -19,6 +19,7 @@ include(cms_warnings)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_subdirectory(core)
+add_subdirectory(hal)
 add_subdirectory(firmware)
 
 if(CMS_BUILD_TESTS)

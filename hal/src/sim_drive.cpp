@@ -1,0 +1,325 @@
+// SimDrive: delay line over the target history, drive-side protection and fault
+// injection. Fixed storage only; reasons are formatted once, when a fault latches.
+#include "cms/hal/sim_drive.hpp"
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <limits>
+
+namespace cms::hal {
+namespace {
+
+//! A delay within this many cycles of a whole number is taken as that number:
+//! 0.036 s / 0.012 s is not exactly 3 in binary, and a delay that is meant to be
+//! a whole number of periods should return stored targets untouched.
+constexpr double kDelaySnapCycles = 1e-9;
+//! Relative slack on the step check: Ts qd_max itself must pass although the
+//! loop computed the step as a difference of rounded positions.
+constexpr double kStepRelSlack = 1e-9;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct DelaySplit {
+  double cycles = 0.0;  //!< delay / Ts, snapped
+  std::uint64_t whole = 0;
+  double frac = 0.0;
+};
+
+DelaySplit split_delay(double delay_s, double Ts_s) noexcept {
+  DelaySplit d;
+  d.cycles = delay_s / Ts_s;
+  const double nearest = std::round(d.cycles);
+  if (std::fabs(d.cycles - nearest) <= kDelaySnapCycles) d.cycles = nearest;
+  const double whole = std::floor(d.cycles);
+  d.frac = d.cycles - whole;
+  if (whole >= 0.0 && whole <= static_cast<double>(kSimMaxDelayCycles)) {
+    d.whole = static_cast<std::uint64_t>(whole);
+  }
+  return d;
+}
+
+__attribute__((format(printf, 3, 4)))
+void say(char* buf, std::size_t n, const char* fmt, ...) noexcept {
+  if (buf == nullptr || n == 0) return;
+  va_list args;
+  va_start(args, fmt);
+  const int written = std::vsnprintf(buf, n, fmt, args);
+  va_end(args);
+  if (written < 0) buf[0] = '\0';
+}
+
+bool all_finite(const core::Vec6& v) noexcept {
+  for (int i = 0; i < core::kJoints; ++i) {
+    if (!std::isfinite(v(i))) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+SimDriveLimits sim_drive_limits(const core::RobotModel& robot) noexcept {
+  return SimDriveLimits{robot.q_min_rad, robot.q_max_rad, robot.qd_max_rad_s};
+}
+
+SimDriveConfig sim_drive_config(const core::ControllerConfig& cfg,
+                                const core::Vec6& q_start_rad) noexcept {
+  SimDriveConfig c;
+  c.Ts_s = cfg.ik.Ts_s;
+  c.q_start_rad = q_start_rad;
+  c.limits = sim_drive_limits(cfg.robot);
+  return c;
+}
+
+bool SimDrive::validate(const SimDriveConfig& c, char* why, std::size_t n) noexcept {
+  say(why, n, "%s", "");
+  if (!(std::isfinite(c.Ts_s) && c.Ts_s > 0.0)) {
+    say(why, n, "Ts_s %g s: must be finite and > 0", c.Ts_s);
+    return false;
+  }
+  if (!(std::isfinite(c.delay_s) && c.delay_s >= 0.0)) {
+    say(why, n, "delay_s %g s: must be finite and >= 0", c.delay_s);
+    return false;
+  }
+  const DelaySplit d = split_delay(c.delay_s, c.Ts_s);
+  if (!(d.cycles <= static_cast<double>(kSimMaxDelayCycles))) {
+    say(why, n, "delay_s %g s is %.2f cycles, more than the %zu the target history holds",
+        c.delay_s, d.cycles, kSimMaxDelayCycles);
+    return false;
+  }
+  if (!(std::isfinite(c.quantum_rad) && c.quantum_rad >= 0.0)) {
+    say(why, n, "quantum_rad %g: must be finite and >= 0 (0 = none)", c.quantum_rad);
+    return false;
+  }
+  if (!(std::isfinite(c.protection_tolerance_rad) && c.protection_tolerance_rad >= 0.0)) {
+    say(why, n, "protection_tolerance_rad %g: must be finite and >= 0",
+        c.protection_tolerance_rad);
+    return false;
+  }
+  if (c.missing_count < 0) {
+    say(why, n, "missing_count %" PRId64 ": must be >= 0", c.missing_count);
+    return false;
+  }
+  if ((c.missing_mask & ~core::kAllJoints) != 0U) {
+    say(why, n, "missing_mask 0x%02x names joints beyond %d",
+        static_cast<unsigned>(c.missing_mask), core::kJoints);
+    return false;
+  }
+  const SimDriveLimits& L = c.limits;
+  for (int i = 0; i < core::kJoints; ++i) {
+    const int joint = i + 1;
+    if (!(std::isfinite(L.q_min_rad(i)) && std::isfinite(L.q_max_rad(i)) &&
+          L.q_min_rad(i) <= L.q_max_rad(i))) {
+      say(why, n, "joint %d: q range [%g, %g] rad is not a finite interval", joint,
+          L.q_min_rad(i), L.q_max_rad(i));
+      return false;
+    }
+    if (!(std::isfinite(L.qd_max_rad_s(i)) && L.qd_max_rad_s(i) > 0.0)) {
+      say(why, n, "joint %d: qd_max %g rad/s must be finite and > 0", joint,
+          L.qd_max_rad_s(i));
+      return false;
+    }
+    const double q0 = c.q_start_rad(i);
+    const double tol = c.protection_tolerance_rad;
+    // A start outside the range would fault on the very first (holding) target.
+    if (!(std::isfinite(q0) && q0 >= L.q_min_rad(i) - tol && q0 <= L.q_max_rad(i) + tol)) {
+      say(why, n, "joint %d: q_start %.2f deg outside [%.2f, %.2f] deg", joint,
+          core::rad2deg(q0), core::rad2deg(L.q_min_rad(i)), core::rad2deg(L.q_max_rad(i)));
+      return false;
+    }
+  }
+  return true;
+}
+
+SimDrive::SimDrive(const SimDriveConfig& config) noexcept : cfg_(config) {
+  char why[kFaultReasonSize];
+  if (!validate(cfg_, why, sizeof why)) {
+    // Nothing below may be trusted; keep the arithmetic harmless and refuse everything.
+    cfg_.delay_s = 0.0;
+    cfg_.quantum_rad = 0.0;
+    held_rad_ = all_finite(cfg_.q_start_rad) ? cfg_.q_start_rad : core::Vec6::Constant(kNaN);
+    targets_.fill(held_rad_);
+    say(fault_.reason.data(), fault_.reason.size(), "invalid config: %s", why);
+    fault_.code = DriveFault::InvalidConfig;
+    fault_.joint = 0;
+    state_ = State::Faulted;
+    return;
+  }
+  const DelaySplit d = split_delay(cfg_.delay_s, cfg_.Ts_s);
+  delay_whole_ = d.whole;
+  delay_frac_ = d.frac;
+  held_rad_ = cfg_.q_start_rad;
+  targets_.fill(held_rad_);
+}
+
+const core::Vec6& SimDrive::target(std::uint64_t j) const noexcept {
+  return targets_[j % kSimTargetHistory];
+}
+
+core::Vec6 SimDrive::plant_at(std::uint64_t k) const noexcept {
+  // t_k - delay = (j - frac) Ts with j = k - whole: between target_{j-1} and
+  // target_j. Before t = 0 the arm is at target_0 = start.
+  if (k < delay_whole_) return target(0);
+  const std::uint64_t j = k - delay_whole_;
+  if (delay_frac_ == 0.0 || j == 0) return target(j);
+  const core::Vec6& hi = target(j);
+  return hi + delay_frac_ * (target(j - 1) - hi);
+}
+
+core::Vec6 SimDrive::plant_position_rad() const noexcept {
+  return state_ == State::Enabled ? plant_at(cycle_) : held_rad_;
+}
+
+core::Vec6 SimDrive::quantised(const core::Vec6& q) const noexcept {
+  if (cfg_.quantum_rad == 0.0) return q;
+  core::Vec6 out;
+  for (int i = 0; i < core::kJoints; ++i) {
+    out(i) = cfg_.quantum_rad * std::round(q(i) / cfg_.quantum_rad);
+  }
+  return out;
+}
+
+bool SimDrive::in_missing_window(std::uint64_t k) const noexcept {
+  if (cfg_.missing_from_cycle < 0 || cfg_.missing_count <= 0) return false;
+  const auto from = static_cast<std::uint64_t>(cfg_.missing_from_cycle);
+  return k >= from && k - from < static_cast<std::uint64_t>(cfg_.missing_count);
+}
+
+void SimDrive::hold_here() noexcept {
+  if (state_ == State::Enabled) held_rad_ = plant_at(cycle_);
+}
+
+void SimDrive::latch(DriveFault code, int joint) noexcept {
+  hold_here();
+  fault_.code = code;
+  fault_.joint = joint;
+  state_ = State::Faulted;
+}
+
+bool SimDrive::check_injected() noexcept {
+  if (cfg_.fault_at_cycle < 0 || cycle_ != static_cast<std::uint64_t>(cfg_.fault_at_cycle)) {
+    return false;
+  }
+  say(fault_.reason.data(), fault_.reason.size(), "injected fault at cycle %" PRIu64, cycle_);
+  latch(DriveFault::Injected, 0);
+  return true;
+}
+
+bool SimDrive::check_target(const core::Vec6& t) noexcept {
+  char* const buf = fault_.reason.data();
+  const std::size_t n = fault_.reason.size();
+  const double tol = cfg_.protection_tolerance_rad;
+  const SimDriveLimits& L = cfg_.limits;
+  // Non-finite first: it means a broken loop, whatever the other joints do.
+  for (int i = 0; i < core::kJoints; ++i) {
+    if (!std::isfinite(t(i))) {
+      say(buf, n, "joint %d: non-finite target %f at cycle %" PRIu64, i + 1, t(i), cycle_);
+      latch(DriveFault::NonFiniteTarget, i + 1);
+      return false;
+    }
+  }
+  for (int i = 0; i < core::kJoints; ++i) {
+    const bool above = t(i) > L.q_max_rad(i) + tol;
+    const bool below = t(i) < L.q_min_rad(i) - tol;
+    if (above || below) {
+      const double limit = above ? L.q_max_rad(i) : L.q_min_rad(i);
+      say(buf, n, "joint %d: target %.2f deg beyond %s %.2f deg (by %.3g deg) at cycle %" PRIu64,
+          i + 1, core::rad2deg(t(i)), above ? "q_max" : "q_min", core::rad2deg(limit),
+          core::rad2deg(std::fabs(t(i) - limit)), cycle_);
+      latch(DriveFault::TargetBeyondLimit, i + 1);
+      return false;
+    }
+  }
+  const core::Vec6& prev = target(cycle_);
+  for (int i = 0; i < core::kJoints; ++i) {
+    const double step = std::fabs(t(i) - prev(i));
+    const double max_step = cfg_.Ts_s * L.qd_max_rad_s(i) * (1.0 + kStepRelSlack) + tol;
+    if (step > max_step) {
+      say(buf, n, "joint %d: step %.3f deg = %.2f deg/s beyond qd_max %.2f deg/s at cycle %" PRIu64,
+          i + 1, core::rad2deg(step), core::rad2deg(step / cfg_.Ts_s),
+          core::rad2deg(L.qd_max_rad_s(i)), cycle_);
+      latch(DriveFault::TargetTooFast, i + 1);
+      return false;
+    }
+  }
+  return true;
+}
+
+IoResult SimDrive::enable() noexcept {
+  switch (state_) {
+    case State::Faulted:
+      ++stats_.errors;
+      return IoResult::Error;
+    case State::Enabled:
+      return IoResult::Ok;
+    case State::Off:
+    case State::Disabled:
+      // CSP bring-up: the target history starts at the arm, so the first
+      // target the loop derives from read() continues the motion without a jump.
+      targets_.fill(held_rad_);
+      state_ = State::Enabled;
+      return IoResult::Ok;
+  }
+  return IoResult::Error;
+}
+
+IoResult SimDrive::read(JointMeasurement& out) noexcept {
+  out.cycle = cycle_;
+  if (state_ == State::Off) {
+    say(fault_.reason.data(), fault_.reason.size(), "%s", "read() before enable()");
+    latch(DriveFault::NotEnabled, 0);
+  } else if (state_ != State::Faulted) {
+    check_injected();
+  }
+  if (state_ == State::Faulted) {
+    out.q_rad = core::Vec6::Constant(kNaN);
+    out.valid = 0;
+    ++stats_.errors;
+    return IoResult::Error;
+  }
+  out.q_rad = quantised(plant_position_rad());
+  out.valid = core::kAllJoints;
+  ++stats_.reads;
+  if (in_missing_window(cycle_)) {
+    out.valid = static_cast<core::JointMask>(core::kAllJoints & ~cfg_.missing_mask);
+    for (int i = 0; i < core::kJoints; ++i) {
+      if (!core::has_joint(out.valid, i)) out.q_rad(i) = kNaN;
+    }
+    if (out.valid != core::kAllJoints) ++stats_.missing_measurements;
+    if (out.valid == 0) {
+      ++stats_.would_block;
+      return IoResult::WouldBlock;
+    }
+  }
+  return IoResult::Ok;
+}
+
+IoResult SimDrive::write(const core::Vec6& target_q_rad) noexcept {
+  if (state_ == State::Off) {
+    say(fault_.reason.data(), fault_.reason.size(), "%s", "write() before enable()");
+    latch(DriveFault::NotEnabled, 0);
+  } else if (state_ == State::Disabled) {
+    say(fault_.reason.data(), fault_.reason.size(), "write() after disable() at cycle %" PRIu64,
+        cycle_);
+    latch(DriveFault::NotEnabled, 0);
+  } else if (state_ == State::Enabled && !check_injected() && !check_target(target_q_rad)) {
+    ++stats_.protection_faults;
+  }
+  if (state_ == State::Faulted) {
+    ++stats_.errors;
+    return IoResult::Error;
+  }
+  targets_[(cycle_ + 1) % kSimTargetHistory] = target_q_rad;
+  ++cycle_;
+  ++stats_.writes;
+  return IoResult::Ok;
+}
+
+void SimDrive::disable() noexcept {
+  if (state_ != State::Enabled) return;
+  hold_here();
+  state_ = State::Disabled;
+}
+
+}  // namespace cms::hal
