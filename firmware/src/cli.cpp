@@ -1,0 +1,331 @@
+// Command-line front end: parsing, the help texts (numbers taken from the model,
+// so they cannot drift from it) and the dispatch to the simulate command.
+#include "cli.hpp"
+
+#include "number_text.hpp"
+#include "scenarios.hpp"
+#include "text_cat.hpp"
+
+#include <algorithm>
+#include <set>
+#include <vector>
+
+#ifndef CMS_IK_VERSION
+#define CMS_IK_VERSION "unknown"
+#endif
+
+namespace cms::app {
+namespace {
+
+//! Options of `simulate`; `metavar` empty for flags.
+struct OptionSpec {
+  std::string_view name;
+  std::string_view metavar;
+};
+constexpr OptionSpec kOptions[] = {
+    {"--scenario", "NAME"},
+    {"--reference", "FILE.csv"},
+    {"--duration", "S"},
+    {"--log", "FILE.csv"},
+    {"--summary", "FILE.json"},
+    {"--no-compensation", ""},
+    {"--scaling", "POLICY"},
+    {"--start-deg", "A1,...,A6"},
+    {"--list-scenarios", ""},
+    {"--quiet", ""},
+    {"--help", ""},
+};
+
+const OptionSpec* find_option(std::string_view name) {
+  for (const OptionSpec& o : kOptions) {
+    if (o.name == name) return &o;
+  }
+  return nullptr;
+}
+
+std::string fmt(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+std::string deg_list(const core::Vec6& q_rad) {
+  std::string s;
+  for (int i = 0; i < core::kJoints; ++i) s += cat(i > 0 ? "," : "", fmt("%g", core::rad2deg(q_rad(i))));
+  return s;
+}
+
+Failure usage_error(const std::string& what) {
+  return fail(cat("cms-ik simulate: ", what, " (see cms-ik simulate --help)"));
+}
+
+Outcome<core::Vec6> parse_start_deg(std::string_view text, const core::RobotModel& m) {
+  std::vector<std::string_view> fields;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = text.find(',', start);
+    fields.push_back(trim_blanks(text.substr(start, comma == std::string_view::npos ? comma : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  if (fields.size() != static_cast<std::size_t>(core::kJoints)) {
+    return usage_error(cat("--start-deg '", text, "' has ", std::to_string(fields.size()),
+                           " values, expected 6 comma-separated angles in degrees (A1..A6)"));
+  }
+  core::Vec6 q = core::Vec6::Zero();
+  for (int i = 0; i < core::kJoints; ++i) {
+    const std::string_view field = fields[static_cast<std::size_t>(i)];
+    const std::string j = std::to_string(i + 1);
+    double deg = 0.0;
+    if (parse_double(field, deg) != NumberParse::Ok) {
+      return usage_error(
+          cat("--start-deg value ", j, " '", field, "' is not a finite number, expected an angle in degrees"));
+    }
+    const double rad = core::deg2rad(deg);
+    if (!(rad >= m.q_min_rad(i) && rad <= m.q_max_rad(i))) {
+      return usage_error(cat("--start-deg: joint ", j, " (A", j, ") = ", fmt("%g", deg), " deg is outside its range [",
+                             fmt("%g", core::rad2deg(m.q_min_rad(i))), ", ", fmt("%g", core::rad2deg(m.q_max_rad(i))),
+                             "] deg"));
+    }
+    q(i) = rad;
+  }
+  return q;
+}
+
+Outcome<double> parse_duration(std::string_view text) {
+  double d = 0.0;
+  if (parse_double(text, d) != NumberParse::Ok || !(d > 0.0) || d > kMaxDuration_s) {
+    return usage_error(
+        cat("--duration '", text, "' is not valid, expected seconds > 0 and <= ", fmt("%g", kMaxDuration_s)));
+  }
+  return d;
+}
+
+std::string scenario_list() {
+  std::string s = "Built-in scenarios (--scenario NAME; motion is relative to r(start pose)):\n";
+  std::size_t width = 0;
+  for (const Scenario& sc : scenarios()) width = std::max(width, sc.name.size());
+  for (const Scenario& sc : scenarios()) {
+    s += cat("  ", sc.name, std::string(width - sc.name.size() + 2, ' '), fmt("%4g s  ", sc.default_duration_s),
+             sc.description, "\n");
+  }
+  return s;
+}
+
+//! One line of help: "  --opt METAVAR" padded, then the text.
+std::string help_line(std::string_view name, const std::string& text) {
+  const OptionSpec* o = find_option(name);
+  std::string head = cat("  ", name);
+  if (o != nullptr && !o->metavar.empty()) head += cat(" ", o->metavar);
+  constexpr std::size_t kCol = 26;
+  head += head.size() < kCol ? std::string(kCol - head.size(), ' ') : cat("\n", std::string(kCol, ' '));
+  std::string out = head;
+  for (const char c : text) {
+    out += c;
+    if (c == '\n') out += std::string(kCol, ' ');
+  }
+  return cat(out, "\n");
+}
+
+int run_simulate(std::span<const std::string_view> args, std::FILE* out, std::FILE* err) {
+  Outcome<SimulateOptions> parsed = parse_simulate_options(args);
+  if (!parsed) {
+    std::fprintf(err, "%s\n", parsed.error().c_str());
+    return kExitUsage;
+  }
+  const SimulateOptions& o = parsed.value();
+  if (o.help) {
+    std::fputs(simulate_help().c_str(), out);
+    return kExitOk;
+  }
+  if (o.list_scenarios) {
+    std::fputs(scenario_list().c_str(), out);
+    return kExitOk;
+  }
+
+  const CommandResult r = run_simulate_command(o);
+  if (!r.error.empty()) std::fprintf(err, "%s\n", r.error.c_str());
+  if (r.summary && !o.quiet) print_summary(*r.summary, out);
+  return r.exit_code;
+}
+
+}  // namespace
+
+Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view> args) {
+  const core::RobotModel robot = core::paper_default().robot;
+  SimulateOptions o;
+  std::set<std::string_view> seen;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view arg = args[i];
+    if (arg == "-h") {
+      o.help = true;
+      continue;
+    }
+    if (arg.substr(0, 2) != "--") {
+      return usage_error(cat("unexpected argument '", arg, "', expected an option starting with --"));
+    }
+    const std::size_t eq = arg.find('=');
+    const std::string_view name = arg.substr(0, eq);
+    const OptionSpec* spec = find_option(name);
+    if (spec == nullptr) return usage_error(cat("unknown option '", name, "'"));
+    if (!seen.insert(spec->name).second) return usage_error(cat(name, " given more than once"));
+
+    std::string_view value;
+    if (spec->metavar.empty()) {
+      if (eq != std::string_view::npos) return usage_error(cat(name, " takes no value"));
+    } else if (eq != std::string_view::npos) {
+      value = arg.substr(eq + 1);
+    } else if (i + 1 < args.size() && args[i + 1].substr(0, 2) != "--") {
+      value = args[++i];
+    } else {
+      return usage_error(cat(name, " needs a value, expected ", name, " ", spec->metavar));
+    }
+
+    if (name == "--scenario") {
+      if (find_scenario(value) == nullptr) {
+        return usage_error(cat("unknown scenario '", value, "', expected one of: ", scenario_names()));
+      }
+      o.scenario = std::string(value);
+    } else if (name == "--reference") {
+      if (value.empty()) return usage_error("--reference needs a file name, expected --reference FILE.csv");
+      o.reference = std::string(value);
+    } else if (name == "--duration") {
+      Outcome<double> d = parse_duration(value);
+      if (!d) return fail(d.error());
+      o.duration_s = d.value();
+    } else if (name == "--log") {
+      if (value.empty()) return usage_error("--log needs a file name, expected --log FILE.csv");
+      o.log_file = std::string(value);
+    } else if (name == "--summary") {
+      if (value.empty()) return usage_error("--summary needs a file name, expected --summary FILE.json");
+      o.summary_file = std::string(value);
+    } else if (name == "--no-compensation") {
+      o.compensation = false;
+    } else if (name == "--scaling") {
+      if (value == "increment") {
+        o.scaling = core::ScalingPolicy::IncrementScaling;
+      } else if (value == "closest") {
+        o.scaling = core::ScalingPolicy::ClosestPoint;
+      } else {
+        return usage_error(cat("--scaling '", value, "' is not a policy, expected increment or closest"));
+      }
+    } else if (name == "--start-deg") {
+      Outcome<core::Vec6> q = parse_start_deg(value, robot);
+      if (!q) return fail(q.error());
+      o.start_q_rad = q.value();
+    } else if (name == "--list-scenarios") {
+      o.list_scenarios = true;
+    } else if (name == "--quiet") {
+      o.quiet = true;
+    } else if (name == "--help") {
+      o.help = true;
+    }
+  }
+  if (o.scenario && o.reference) {
+    return usage_error("--scenario and --reference are mutually exclusive, expected one of them");
+  }
+  if (o.log_file == o.summary_file) {
+    return usage_error(cat("--log and --summary name the same file '", o.log_file, "', expected two different files"));
+  }
+  return o;
+}
+
+std::string main_help() {
+  return cat("cms-ik ", CMS_IK_VERSION,
+             ": inverse kinematics for a robot-arm motion simulator (task priority, Fig. 3 scaling,\n"
+             "last-moment joint-limit stop with locked-joint compensation).\n"
+             "\n"
+             "Usage:\n"
+             "  cms-ik simulate [options]  run the IK offline on the ideal joint model; write a log and a summary\n"
+             "  cms-ik --help              show this text\n"
+             "  cms-ik --version           print the version\n"
+             "\n"
+             "'cms-ik simulate --help' lists the simulator's options.\n"
+             "Exit codes: 0 success; 1 a run failed while writing its output; 2 bad command line or input file\n"
+             "(nothing was run).\n");
+}
+
+std::string simulate_help() {
+  const core::ControllerConfig cfg = core::paper_default();
+  const core::RobotModel& m = cfg.robot;
+  std::string limits;
+  for (int i = 0; i < core::kJoints; ++i) {
+    const char* sep = i == 0 ? "" : (i == 3 ? ",\n" : ", ");
+    limits += cat(sep, "A", std::to_string(i + 1), " [", fmt("%g", core::rad2deg(m.q_min_rad(i))), ",",
+                  fmt("%g", core::rad2deg(m.q_max_rad(i))), "]");
+  }
+  const Scenario* def = find_scenario(kDefaultScenario);
+  std::string h;
+  h += "Usage: cms-ik simulate [options]\n\n";
+  h += "Runs the IK cycle offline, as fast as possible, in closed loop with the ideal joint\n";
+  h += cat("model q(k+1) = q(k) + Ts*u(k) (Ts = ", fmt("%g", cfg.ik.Ts_s * 1e3),
+           " ms, no delay, at rest before the start) on the paper's\n");
+  h += "robot model. Writes a per-cycle CSV log (deterministic: the same command line gives a\n";
+  h += "byte-identical log) and a JSON summary, and prints the summary.\n";
+  h += "Units: m, rad, s in files; degrees only where noted.\n\n";
+  h += "Reference (one of the two):\n";
+  h += help_line("--scenario", cat("built-in scenario (default: ", kDefaultScenario,
+                                   "); --list-scenarios names them.\n"
+                                   "Scenario motion is relative to r(start pose)."));
+  h += help_line("--reference",
+                 "recorded trajectory (instead of --scenario). Header:\n"
+                 "t_s,R_m,alpha_rad,z_m,roll_rad,pitch_rad,yaw_rad, optionally\n"
+                 "followed by ,dR_m_s,dalpha_rad_s,dz_m_s,droll_rad_s,dpitch_rad_s,\n"
+                 "dyaw_rad_s (per second).\n"
+                 "SI units; t_s strictly increasing, any spacing. Linearly interpolated at\n"
+                 "each cycle (angles as given: record them unwrapped); rate from the d*\n"
+                 "columns, else the slope. Before the first row: the first row; after the\n"
+                 "last: the last row, rate 0. A malformed file is rejected before the run,\n"
+                 "with the line:column of its first problem.");
+  h += "Run:\n";
+  h += help_line("--duration",
+                 cat("simulated time in s, > 0 and <= ", fmt("%g", kMaxDuration_s), "\n(default: the scenario's, ",
+                     fmt("%g", def->default_duration_s), " s for ", kDefaultScenario,
+                     ";\nwith --reference: the last t_s + ", fmt("%g", kReferenceTail_s), " s)"));
+  h += help_line("--start-deg",
+                 cat("start joint angles A1..A6 in degrees, inside the joint limits\n", limits,
+                     "\n(default: the scenario's start; with --reference q0 = ", deg_list(core::paper_q0()), ")"));
+  h += help_line("--no-compensation", "switch off the locked-joint compensation of eq. (10) (default: on)");
+  h += help_line("--scaling",
+                 "Fig. 3 policy when scaling along the command misses the box:\n"
+                 "increment (default, the paper's) or closest (closest point of the box)");
+  h += "Output:\n";
+  h += help_line("--log",
+                 "per-cycle log (default: cms-ik-log.csv): the columns of\n"
+                 "shared/design/log-format.md, then lock_passes (eq. (10) passes)");
+  h += help_line("--summary", "run summary (default: cms-ik-summary.json)");
+  h += help_line("--quiet", "do not print the summary on stdout (errors still go to stderr)");
+  h += "Other:\n";
+  h += help_line("--list-scenarios", "list the built-in scenarios and exit");
+  h += help_line("--help", "show this text and exit (also -h)");
+  h += "\nValues go after a space or '=' (--duration 5 or --duration=5).\n";
+  h += "Exit codes: 0 the run completed; 1 it failed while writing its output; 2 bad option, value or\n";
+  h += "input file (a one-line reason on stderr; nothing was run).\n";
+  return h;
+}
+
+int run_cli(std::span<const std::string_view> args, std::FILE* out, std::FILE* err) {
+  if (args.empty()) {
+    std::fprintf(err, "cms-ik: no command given, expected 'simulate', --help or --version\n");
+    return kExitUsage;
+  }
+  const std::string_view cmd = args[0];
+  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+    std::fputs(main_help().c_str(), out);
+    return kExitOk;
+  }
+  if (cmd == "--version") {
+    std::fprintf(out, "cms-ik %s\n", CMS_IK_VERSION);
+    return kExitOk;
+  }
+  if (cmd == "simulate") return run_simulate(args.subspan(1), out, err);
+  if (cmd.substr(0, 1) == "-") {
+    std::fprintf(err, "cms-ik: unknown option '%s', expected 'simulate', --help or --version\n",
+                 std::string(cmd).c_str());
+  } else {
+    std::fprintf(err, "cms-ik: unknown command '%s', expected 'simulate' (see cms-ik --help)\n",
+                 std::string(cmd).c_str());
+  }
+  return kExitUsage;
+}
+
+}  // namespace cms::app

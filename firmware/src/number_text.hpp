@@ -1,0 +1,25 @@
+// Numbers as text, both ways, locale-independent: strict parsing of one field
+// and round-trip printing (%.17g) shared by the log, the summary and the CLI.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace cms::app {
+
+enum class NumberParse {
+  Ok,
+  NotANumber,  //!< empty, trailing junk, or no digits at all
+  NonFinite,   //!< inf, nan, or a magnitude beyond the double range
+};
+
+//! Whole field must be one decimal number (optional sign, exponent allowed).
+NumberParse parse_double(std::string_view text, double& out) noexcept;
+
+//! Shortest text that reads back as the same double ("%.17g"); "nan"/"inf" as printf gives them.
+std::string format_double(double x);
+
+//! Remove leading and trailing spaces and tabs.
+std::string_view trim_blanks(std::string_view s) noexcept;
+
+}  // namespace cms::app

@@ -1,0 +1,188 @@
+// Parser and interpolant of recorded reference trajectories. The first problem
+// found stops the parse, so a message always points at one exact place.
+#include "reference_csv.hpp"
+
+#include "number_text.hpp"
+#include "text_cat.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <cstdio>
+
+namespace cms::app {
+namespace {
+
+constexpr std::size_t kBaseCols = kRefColumns.size();
+constexpr std::size_t kFullCols = kRefColumns.size() + kRefRateColumns.size();
+
+//! One comma-separated field: trimmed text and its 1-based character column.
+struct Field {
+  std::string_view text;
+  std::size_t column;
+};
+
+std::vector<Field> split_fields(std::string_view line) {
+  std::vector<Field> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    const std::size_t end = comma == std::string_view::npos ? line.size() : comma;
+    const std::string_view raw = line.substr(start, end - start);
+    const std::string_view text = trim_blanks(raw);
+    // Point at the content, not at blanks in front of it (an empty field: at its start).
+    const std::size_t lead = text.empty() ? 0 : static_cast<std::size_t>(text.data() - raw.data());
+    out.push_back(Field{text, start + lead + 1});
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+std::string_view column_name(std::size_t i) { return i < kBaseCols ? kRefColumns[i] : kRefRateColumns[i - kBaseCols]; }
+
+std::string where(std::string_view name, std::size_t line, std::size_t column) {
+  return cat(name, ":", std::to_string(line), ":", std::to_string(column), ": ");
+}
+
+std::string expected_header(std::size_t cols) {
+  std::string h;
+  for (std::size_t i = 0; i < cols; ++i) {
+    if (i > 0) h += ',';
+    h += column_name(i);
+  }
+  return h;
+}
+
+//! The optional rate columns, comma-separated.
+std::string rate_header() { return expected_header(kFullCols).substr(expected_header(kBaseCols).size() + 1); }
+
+//! Checks the header; returns the column count (7 or 13) or a failure.
+Outcome<std::size_t> parse_header(std::string_view line, std::string_view name) {
+  const std::vector<Field> f = split_fields(line);
+  const std::size_t n = std::min(f.size(), kFullCols);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (f[i].text != column_name(i)) {
+      return fail(cat(where(name, 1, f[i].column), "header column ", std::to_string(i + 1), " is '", f[i].text,
+                      "', expected '", column_name(i), "' (header: ", expected_header(kBaseCols),
+                      ", optionally followed by ,", rate_header(), ")"));
+    }
+  }
+  if (f.size() != kBaseCols && f.size() != kFullCols) {
+    const std::size_t col = f.size() > kFullCols ? f[kFullCols].column : line.size() + 1;
+    return fail(cat(where(name, 1, col), "header has ", std::to_string(f.size()), " columns, expected ",
+                    std::to_string(kBaseCols), " (", expected_header(kBaseCols), ") or ", std::to_string(kFullCols),
+                    " (with the rate columns ", rate_header(), ")"));
+  }
+  return f.size();
+}
+
+}  // namespace
+
+Outcome<CsvTrajectory> parse_reference_csv(std::string_view text, std::string_view name) {
+  // A spreadsheet's UTF-8 byte-order mark is not part of the first column name.
+  constexpr std::string_view kBom = "\xEF\xBB\xBF";
+  if (text.substr(0, kBom.size()) == kBom) text.remove_prefix(kBom.size());
+
+  std::vector<std::string_view> lines;
+  for (std::size_t pos = 0; pos < text.size();) {
+    std::size_t nl = text.find('\n', pos);
+    if (nl == std::string_view::npos) nl = text.size();
+    std::string_view l = text.substr(pos, nl - pos);
+    if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+    lines.push_back(l);
+    pos = nl + 1;
+  }
+  // Blank lines at the very end are an editor's habit, not data.
+  while (!lines.empty() && trim_blanks(lines.back()).empty()) lines.pop_back();
+  if (lines.empty()) {
+    return fail(cat(where(name, 1, 1), "empty file, expected the header ", expected_header(kBaseCols),
+                    " and at least one data row"));
+  }
+
+  Outcome<std::size_t> header = parse_header(lines[0], name);
+  if (!header) return fail(header.error());
+  const std::size_t cols = header.value();
+  if (lines.size() < 2) {
+    return fail(cat(where(name, 2, 1), "no data rows after the header, expected at least one row of ",
+                    std::to_string(cols), " numbers"));
+  }
+
+  CsvTrajectory traj;
+  traj.t_.reserve(lines.size() - 1);
+  traj.r_d_.reserve(lines.size() - 1);
+  if (cols == kFullCols) traj.rd_dot_.reserve(lines.size() - 1);
+
+  for (std::size_t li = 1; li < lines.size(); ++li) {
+    const std::size_t line_no = li + 1;
+    const std::vector<Field> f = split_fields(lines[li]);
+    if (f.size() != cols) {
+      const std::size_t col = f.size() > cols ? f[cols].column : lines[li].size() + 1;
+      return fail(cat(where(name, line_no, col), std::to_string(f.size()), " fields, expected ", std::to_string(cols),
+                      " (as many as the header has)"));
+    }
+    std::array<double, kFullCols> v{};
+    for (std::size_t c = 0; c < cols; ++c) {
+      switch (parse_double(f[c].text, v[c])) {
+        case NumberParse::Ok:
+          break;
+        case NumberParse::NotANumber:
+          return fail(cat(where(name, line_no, f[c].column), "column ", column_name(c), ": '", f[c].text,
+                          "' is not a number, expected a decimal number"));
+        case NumberParse::NonFinite:
+          return fail(cat(where(name, line_no, f[c].column), "column ", column_name(c), ": '", f[c].text,
+                          "' is not finite, expected a finite number"));
+      }
+    }
+    if (!traj.t_.empty() && !(v[0] > traj.t_.back())) {
+      return fail(cat(where(name, line_no, f[0].column), "t_s = ", f[0].text,
+                      " is not greater than the previous row's ", format_double(traj.t_.back()),
+                      ", expected strictly increasing t_s"));
+    }
+    traj.t_.push_back(v[0]);
+    traj.r_d_.emplace_back(v[1], v[2], v[3], v[4], v[5], v[6]);
+    if (cols == kFullCols) traj.rd_dot_.emplace_back(v[7], v[8], v[9], v[10], v[11], v[12]);
+  }
+  return traj;
+}
+
+Outcome<CsvTrajectory> load_reference_csv(const std::string& path) {
+  // stdio rather than iostreams: GCC 12's -Wnull-dereference misfires inside <streambuf>.
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) {
+    return fail(
+        cat(path, ": cannot open the reference file (", std::strerror(errno), "), expected a readable CSV file"));
+  }
+  std::string text;
+  char buf[65536];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  const bool bad = std::ferror(f) != 0;
+  std::fclose(f);
+  if (bad) return fail(cat(path, ": read error, expected a readable CSV file"));
+  return parse_reference_csv(text, path);
+}
+
+RefSample CsvTrajectory::sample(double t_s) const {
+  RefSample s;
+  s.valid = true;
+  if (t_s < t_.front()) {
+    s.r_d = r_d_.front();
+    return s;
+  }
+  if (t_s >= t_.back()) {
+    s.r_d = r_d_.back();
+    if (t_s == t_.back() && has_rate_columns()) s.rd_dot = rd_dot_.back();
+    return s;
+  }
+  // t_[i] <= t < t_[i+1]
+  const auto i = static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t_s) - t_.begin()) - 1;
+  const double dt = t_[i + 1] - t_[i];
+  const double a = (t_s - t_[i]) / dt;
+  s.r_d = r_d_[i] + a * (r_d_[i + 1] - r_d_[i]);
+  s.rd_dot = has_rate_columns() ? core::Vec6(rd_dot_[i] + a * (rd_dot_[i + 1] - rd_dot_[i]))
+                                : core::Vec6((r_d_[i + 1] - r_d_[i]) / dt);
+  return s;
+}
+
+}  // namespace cms::app

@@ -1,0 +1,47 @@
+// The per-cycle run log of shared/design/log-format.md (CSV, fixed column order,
+// %.17g numbers), shared by every way of running the controller.
+#pragma once
+
+#include "outcome.hpp"
+
+#include "cms/core/ik_step.hpp"
+
+#include <cstdio>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace cms::app {
+
+//! Everything one log row holds: the IK's input pose, its command and diagnostics.
+struct LogRow {
+  double t_s = 0.0;
+  core::Vec6 q_rad = core::Vec6::Zero();
+  core::Vec6 u_rad_s = core::Vec6::Zero();
+  core::IkDiagnostics diag;
+};
+
+//! The column names in order: the contract's, then the extras this tool appends.
+std::vector<std::string> log_columns();
+
+//! Streams rows to a file. The file is opened (and so checked) before a run starts.
+class RunLogWriter {
+ public:
+  RunLogWriter() = default;
+  ~RunLogWriter();
+  RunLogWriter(const RunLogWriter&) = delete;
+  RunLogWriter& operator=(const RunLogWriter&) = delete;
+
+  //! Create or truncate the file and write the header.
+  Outcome<Done> open(const std::string& path);
+  void write(const LogRow& row);
+  //! Flush and close; reports any write error that happened since open().
+  Outcome<Done> close();
+
+ private:
+  std::FILE* f_ = nullptr;
+  std::string path_;
+  std::string line_;  //!< reused row buffer
+};
+
+}  // namespace cms::app

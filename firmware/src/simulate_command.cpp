@@ -1,0 +1,119 @@
+// Setting up and running one simulation from its options: reference source,
+// start pose, duration, outputs. Everything that can be wrong is checked first.
+#include "simulate_command.hpp"
+
+#include "reference_csv.hpp"
+#include "run_log.hpp"
+#include "scenarios.hpp"
+#include "simulate.hpp"
+#include "text_cat.hpp"
+
+#include "cms/core/kinematics.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <utility>
+
+namespace cms::app {
+namespace {
+
+CommandResult usage_failure(std::string message) {
+  return CommandResult{kExitUsage, cat("cms-ik simulate: ", message), std::nullopt};
+}
+
+//! Can `path` be written? Opens it for appending (which neither truncates an
+//! existing file nor fails on a missing one) and removes it again if it was new.
+Outcome<Done> probe_writable(const std::string& path, const char* what) {
+  const bool existed = std::filesystem::exists(path);
+  std::FILE* f = std::fopen(path.c_str(), "ab");
+  if (f == nullptr) {
+    return fail(
+        cat(path, ": cannot create the ", what, " file (", std::strerror(errno), "), expected a writable path"));
+  }
+  std::fclose(f);
+  if (!existed) std::remove(path.c_str());
+  return Done{};
+}
+
+}  // namespace
+
+CommandResult run_simulate_command(const SimulateOptions& o) {
+  if (o.scenario && o.reference) {
+    return usage_failure("--scenario and --reference are mutually exclusive, expected one of them");
+  }
+  core::ControllerConfig cfg = core::paper_default();
+  cfg.ik.compensate_locked = o.compensation;
+  cfg.ik.scaling = o.scaling;
+
+  RunInfo info;
+  info.compensation = o.compensation;
+  info.scaling = o.scaling;
+  info.Ts_s = cfg.ik.Ts_s;
+  info.log_file = o.log_file;
+  info.summary_file = o.summary_file;
+
+  SimulationSetup setup;
+  setup.cfg = cfg;
+  std::optional<CsvTrajectory> csv;
+  std::optional<ScenarioReference> scenario_ref;
+  if (o.reference) {
+    Outcome<CsvTrajectory> loaded = load_reference_csv(*o.reference);
+    if (!loaded) return usage_failure(loaded.error());
+    csv.emplace(std::move(loaded).value());
+    info.reference_file = *o.reference;
+    setup.reference = &*csv;
+    setup.q_start_rad = o.start_q_rad.value_or(core::paper_q0());
+    setup.duration_s = o.duration_s.value_or(std::max(csv->last_time_s(), 0.0) + kReferenceTail_s);
+    if (!(setup.duration_s <= kMaxDuration_s)) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, ": the last t_s = %g s gives a default duration beyond %g s", csv->last_time_s(),
+                    kMaxDuration_s);
+      return usage_failure(cat(*o.reference, buf, ", expected --duration S to say how long to run"));
+    }
+  } else {
+    const std::string name = o.scenario.value_or(std::string(kDefaultScenario));
+    const Scenario* s = find_scenario(name);
+    if (s == nullptr) return usage_failure(cat("unknown scenario '", name, "', expected one of: ", scenario_names()));
+    info.scenario = std::string(s->name);
+    setup.q_start_rad = o.start_q_rad.value_or(s->start_q());
+    scenario_ref.emplace(*s, core::task_value(cfg.robot, setup.q_start_rad));
+    setup.reference = &*scenario_ref;
+    setup.duration_s = o.duration_s.value_or(s->default_duration_s);
+  }
+  info.q_start_rad = setup.q_start_rad;
+  if (!(setup.duration_s > 0.0 && setup.duration_s <= kMaxDuration_s)) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "the duration must be > 0 s and <= %g s", kMaxDuration_s);
+    return usage_failure(buf);
+  }
+  if (o.log_file == o.summary_file) {
+    return usage_failure(
+        cat("--log and --summary name the same file '", o.log_file, "', expected two different files"));
+  }
+
+  // Both outputs are checked before the run, so a bad path costs nothing, and
+  // without truncating either: a run that does not start leaves no trace.
+  for (const auto& [path, what] : {std::pair{&o.log_file, "log"}, std::pair{&o.summary_file, "summary"}}) {
+    if (Outcome<Done> ok = probe_writable(*path, what); !ok) return usage_failure(ok.error());
+  }
+  RunLogWriter log;
+  if (Outcome<Done> opened = log.open(o.log_file); !opened) return usage_failure(opened.error());
+
+  CommandResult result;
+  result.summary = RunSummary{info, simulate(setup, &log)};
+  if (Outcome<Done> closed = log.close(); !closed) {
+    result.exit_code = kExitRunFailed;
+    result.error = cat("cms-ik simulate: ", closed.error());
+    result.summary->figures.exit_reason = "log_write_failed";
+  }
+  if (Outcome<Done> written = write_summary_json(*result.summary, o.summary_file); !written) {
+    result.exit_code = kExitRunFailed;
+    if (result.error.empty()) result.error = cat("cms-ik simulate: ", written.error());
+  }
+  return result;
+}
+
+}  // namespace cms::app

@@ -1,0 +1,51 @@
+// `cms-ik simulate` as a function: options in, exit code + message + summary out.
+// The CLI parses and prints; tests call this directly with the same semantics.
+#pragma once
+
+#include "run_summary.hpp"
+
+#include "cms/core/robot_model.hpp"
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace cms::app {
+
+//! Exit codes of cms-ik.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRunFailed = 1;  //!< the run itself failed (output could not be written)
+inline constexpr int kExitUsage = 2;      //!< bad command line or input file: nothing was run
+
+inline constexpr std::string_view kDefaultScenario = "paper-sec5";
+//! Longest run accepted: a day of 12 ms cycles is 7.2 million rows of log.
+inline constexpr double kMaxDuration_s = 86400.0;
+//! How far a --reference run goes past the file's last sample by default.
+inline constexpr double kReferenceTail_s = 2.0;
+
+struct SimulateOptions {
+  std::optional<std::string> scenario;   //!< none given: kDefaultScenario (unless --reference)
+  std::optional<std::string> reference;  //!< --reference FILE.csv
+  std::optional<double> duration_s;      //!< none: the scenario's, or the file's last t + kReferenceTail_s
+  std::string log_file = "cms-ik-log.csv";
+  std::string summary_file = "cms-ik-summary.json";
+  bool compensation = true;
+  core::ScalingPolicy scaling = core::ScalingPolicy::IncrementScaling;
+  std::optional<core::Vec6> start_q_rad;  //!< none: the scenario's start, paper_q0() for a file
+  bool list_scenarios = false;
+  bool quiet = false;
+  bool help = false;
+};
+
+struct CommandResult {
+  int exit_code = kExitOk;
+  std::string error;                  //!< one line, empty on success
+  std::optional<RunSummary> summary;  //!< present when the run took place
+};
+
+//! Loads the reference, opens both outputs, runs, writes the summary. Input
+//! problems (unknown scenario, malformed file, unwritable path) are found before
+//! the first cycle and give kExitUsage; a write failure after the run kExitRunFailed.
+CommandResult run_simulate_command(const SimulateOptions& o);
+
+}  // namespace cms::app
