@@ -107,7 +107,8 @@ IkOutput ik_step(const ControllerConfig& cfg, const IkInput& in, IkState& st) no
   if (!all_finite(u_tp)) u_tp.setZero();  // unreachable with finite J and w; belt and braces
 
   const JointBox box = velocity_box(m, p.Ts_s, u_prev);
-  const JointBox caps = position_caps(m, p, q);
+  const bool use_cmd = in.has_commanded && all_finite(in.q_cmd_rad);
+  const JointBox caps = position_caps(m, p, use_cmd ? in.q_cmd_rad : q);
   ScaleResult sc = scale_into_box(u_tp, u_prev, box, kAllJoints, p.scaling);
   const Vec6 u_tilde = sc.u;  // ũ of the paper: what (5) + scaling asks for
 

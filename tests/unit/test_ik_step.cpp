@@ -292,3 +292,22 @@ TEST_CASE("status bits have stable names") {
   CHECK(std::string(status_bit_name(kJointLocked)) == "joint_locked");
   CHECK(std::string(status_bit_name(1U << 30)) == "unknown");
 }
+
+TEST_CASE("with a plant delay the position caps hold for the commanded targets") {
+  // The measurement lags: the arm is measured 5 deg below joint 2's q_max,
+  // but it has already been commanded to the limit. It must not be asked to go further.
+  IkState st;
+  Vec6 q = paper_q0();
+  q(1) = kCfg.robot.q_max_rad(1) - deg2rad(5.0);
+  Vec6 r_d = task_value(kCfg.robot, q);
+  r_d(0) += 0.5;  // outward: joint 2 up
+  IkInput in{q, Vec6::Zero(), r_d, Vec6::Zero(), true};
+  const IkOutput free_run = ik_step(kCfg, in, st);
+  REQUIRE(free_run.u_rad_s(1) > 0.0);  // without the target information it would move up
+  in.has_commanded = true;
+  in.q_cmd_rad = q;
+  in.q_cmd_rad(1) = kCfg.robot.q_max_rad(1);
+  const IkOutput o = ik_step(kCfg, in, st);
+  CHECK(o.u_rad_s(1) <= 0.0);
+  CHECK(has_joint(o.diag.locked, 1));
+}

@@ -18,6 +18,12 @@ struct IkInput {
   Vec6 r_d;              //!< reference [R m, alpha rad, z m, roll, pitch, yaw rad]
   Vec6 rd_dot;           //!< reference rate, same order, per second
   bool has_reference;    //!< false: no sample available this cycle (hold the last one)
+  //! Position the drive is commanded to (its last target). With a plant delay
+  //! the measurement lags it, and the joint limits must hold for the targets:
+  //! the position caps are evaluated here. Unset: the measurement is used
+  //! (no delay, the integrator model (1)).
+  bool has_commanded = false;
+  Vec6 q_cmd_rad = Vec6::Zero();
 };
 
 //! What persists from one cycle to the next (besides the previous command).
