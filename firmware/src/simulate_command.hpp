@@ -2,6 +2,8 @@
 // The CLI parses and prints; tests call this directly with the same semantics.
 #pragma once
 
+#include "exit_codes.hpp"
+
 #include "run_summary.hpp"
 
 #include "cms/core/robot_model.hpp"
@@ -13,9 +15,6 @@
 namespace cms::app {
 
 //! Exit codes of cms-ik.
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitRunFailed = 1;  //!< the run itself failed (output could not be written)
-inline constexpr int kExitUsage = 2;      //!< bad command line or input file: nothing was run
 
 inline constexpr std::string_view kDefaultScenario = "paper-sec5";
 //! Longest run accepted: a day of 12 ms cycles is 7.2 million rows of log.
