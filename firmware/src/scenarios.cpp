@@ -81,6 +81,13 @@ Vec6 sec5_velocity() {
   return v;
 }
 
+//! Start of lock-demo: wrist bent and rolled, well conditioned (sigma_T ~ 0.5).
+Vec6 lock_demo_start() {
+  Vec6 q;
+  q << 0.0, core::deg2rad(-80.0), core::deg2rad(40.0), core::deg2rad(30.0), core::deg2rad(-30.0), core::deg2rad(20.0);
+  return q;
+}
+
 std::vector<Scenario> build_registry() {
   const double deg = core::deg2rad(1.0);
   std::vector<Scenario> s;
@@ -105,6 +112,11 @@ std::vector<Scenario> build_registry() {
                core::paper_q0, sine(kYaw, 30.0 * deg, 0.25)});
   s.push_back({"step-z", "z steps up by 0.3 m at t = 1 s (rate 0): the IK alone shapes the motion", 6.0, core::paper_q0,
                step(kZ, 0.3, 1.0)});
+  // A joint locks away from any singularity (sigma_T stays near 0.5 > eps): the
+  // case that shows what eq. (10) buys; paper-sec5 locks next to the elbow-stretch
+  // singularity and cannot (robot-model.md). A3 reaches q_min after ~2.2 s.
+  s.push_back({"lock-demo", "z down at 0.2 m/s from a bent-wrist pose: A3 locks at its limit far from singularities",
+               4.0, lock_demo_start, ramp(Vec6(0.0, 0.0, -0.2, 0.0, 0.0, 0.0))});
   // Frequencies are deliberately incommensurate so the pattern does not repeat
   // within a run; bounded by the sum of the amplitudes on each axis. Around q0
   // the wrist is badly conditioned (A4 and A6 only 20 deg apart, A4 limited to

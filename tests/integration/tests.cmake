@@ -7,3 +7,4 @@ cms_add_test(NAME test_cli LABEL integration SOURCES integration/test_cli.cpp LI
 add_dependencies(test_cli cms-ik)
 target_compile_definitions(test_cli PRIVATE CMS_IK_EXE="$<TARGET_FILE:cms-ik>")
 cms_add_test(NAME test_scenarios LABEL integration SOURCES integration/test_scenarios.cpp LIBS cms_app)
+cms_add_test(NAME test_lock_demo LABEL integration SOURCES integration/test_lock_demo.cpp LIBS cms_app)
