@@ -15,19 +15,32 @@ enum class SvdStatus : std::uint8_t {
 };
 
 //! Sweep count for M columns of the transposed problem.
-//! Why this number: cyclic Jacobi converges quadratically once the off-diagonal
-//! mass is small (Henrici 1958; Demmel & Veselic 1992), so the sweeps needed to
-//! reach the rotation threshold grow only slowly with M and hardly with the data.
-//! test_jacobi_svd.cpp measures, on 1e5+ random and adversarial matrices
-//! (rank-deficient, sigma spread 1e-12, clustered sigma, the robot's Jacobians at
-//! and near its singularities), the first sweep after which no rotation exceeded
-//! the threshold: at most 2 (M=2), 6 (M=4) and 7 (M=6) were observed. The
-//! count below keeps at least two extra sweeps, each of which squares the
-//! remaining off-diagonal mass, and the test fails if the margin ever shrinks.
-constexpr int jacobi_sweeps(int M) noexcept { return M <= 1 ? 1 : (M <= 2 ? 4 : (M <= 4 ? 8 : 9)); }
+//! How the sweep count was chosen: cyclic Jacobi converges quadratically once the
+//! off-diagonal mass is small (Henrici 1958; Demmel & Veselic 1992), so the sweeps
+//! needed to reach the rotation threshold grow only slowly with M and hardly with
+//! the data. test_jacobi_svd.cpp runs 55356 seeded matrices per size (166068 in
+//! all: Gaussian, integer, masked, rank-deficient, sigma spread to 1e-12,
+//! clustered sigma, 1e-300 and 1e+300 scale, single entries, graded rows, and the
+//! robot's J, J_A and coupling matrices at random, elbow-stretched, wrist-singular,
+//! R -> 0 and pitch -> -90 deg configurations, a quarter of those with locked
+//! joints) and records the first clean sweep (no pair needed a rotation). Worst
+//! seen: 3 (M=2), 7 (M=4), 10 (M=6; 4 matrices, all with two clusters of three
+//! equal singular values 1 and 1e-3; 36 needed 9). The count is that plus two
+//! sweeps, each of which squares the remaining off-diagonal mass; the test fails
+//! if the margin ever shrinks. M=3 and M=5 (unused) get the next size's count.
+constexpr int jacobi_sweeps(int M) noexcept { return M <= 1 ? 1 : (M <= 2 ? 5 : (M <= 4 ? 9 : 12)); }
 
 //! Rotation threshold: a pair is orthogonal when |w_p.w_q| <= tol*|w_p||w_q|.
 inline constexpr double kJacobiTol = 4.0 * std::numeric_limits<double>::epsilon();
+
+//! Deflation level: a column with |w| <= kJacobiDeflate*||A||_F is at the rounding
+//! level of A and is not rotated. When A is exactly rank-deficient with its rows
+//! confined to fewer than M coordinates (fewer free joints than rows, or identical
+//! columns such as A2/A3 in J_A), the rounding residue of the annihilated column
+//! stays in the span of the others: no rotation can make it orthogonal, it only
+//! shrinks by ~eps per sweep, so without this the SVD never converges and V gets
+//! two parallel columns. 8 eps ||A||_F <= 8 sqrt(6) eps ||A||_2 < 1e-14 ||A||_2.
+inline constexpr double kJacobiDeflate = 8.0 * std::numeric_limits<double>::epsilon();
 
 //! Thin SVD of an M x N matrix with M <= N: A = U * diag(sigma) * V^T,
 //! U is M x M orthogonal, V is N x M with orthonormal columns,
@@ -39,8 +52,9 @@ struct Svd {
   Eigen::Matrix<double, N, M> V;
   Eigen::Matrix<double, M, 1> sigma;
   SvdStatus status = SvdStatus::Ok;
-  //! First sweep after which no pair needed a rotation (0 = none seen within
-  //! the fixed count). Diagnostic only: the loop never exits on it.
+  //! 1-based index of the first sweep in which no pair needed a rotation (0 = none
+  //! seen within the fixed count, or the zero matrix, which runs no sweep).
+  //! Diagnostic only: the loop never exits on it.
   int sweeps_to_converge = 0;
 };
 
@@ -103,6 +117,10 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
 
   Eigen::Matrix<double, N, M> W = A.transpose() / amax;
   Eigen::Matrix<double, M, M> VB = Eigen::Matrix<double, M, M>::Identity();
+  // Rotations preserve ||W||_F, so the deflation level is fixed for the whole run.
+  // It also keeps zeta below 1/(8 eps)^2 (no overflow of zeta^2) and alpha*beta
+  // above 1e-59 (no underflow), since ||W||_F >= 1 after the scaling.
+  const double floor_sq = kJacobiDeflate * kJacobiDeflate * W.squaredNorm();
 
   constexpr int kSweeps = jacobi_sweeps(M);
   for (int sweep = 0; sweep < kSweeps; ++sweep) {
@@ -112,7 +130,8 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
         const double alpha = W.col(p).squaredNorm();
         const double beta = W.col(q).squaredNorm();
         const double gamma = W.col(p).dot(W.col(q));
-        const bool needed = std::fabs(gamma) > kJacobiTol * std::sqrt(alpha * beta);
+        const bool needed =
+            std::fmin(alpha, beta) > floor_sq && std::fabs(gamma) > kJacobiTol * std::sqrt(alpha * beta);
         // Rutishauser's stable rotation; the identity is applied when not needed
         // so every sweep does the same work whatever the data.
         double c = 1.0;
@@ -138,7 +157,7 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
         }
       }
     }
-    if (!rotated && out.sweeps_to_converge == 0) out.sweeps_to_converge = sweep;
+    if (!rotated && out.sweeps_to_converge == 0) out.sweeps_to_converge = sweep + 1;  // 1-based
   }
 
   // Column norms are the singular values; sort them (and the columns) descending.
@@ -162,6 +181,9 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
 
   // Below this relative size a column is rounding noise with no reliable
   // direction (or exactly zero): its singular vector is completed instead.
+  // A deflated column (never rotated) is used only if it happens to be orthogonal
+  // to the columns already taken; otherwise its direction is completed too and
+  // its norm, at the rounding level of A, is kept in sigma (keeps sigma sorted).
   const double sigma_max = norms[static_cast<std::size_t>(order[0])];
   const double noise = sigma_max * 1e-150;
   std::array<bool, kM> done{};
@@ -171,8 +193,18 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
     out.sigma(j) = n * amax;
     out.U.col(j) = VB.col(src);
     if (n > noise) {
-      out.V.col(j) = W.col(src) / n;
-      done[static_cast<std::size_t>(j)] = true;
+      const Eigen::Matrix<double, N, 1> v = W.col(src) / n;
+      bool usable = true;
+      if (n * n <= floor_sq) {
+        for (int k = 0; k < j; ++k) {
+          usable = usable && !(done[static_cast<std::size_t>(k)] &&
+                               std::fabs(out.V.col(k).dot(v)) > 4.0 * kJacobiTol);
+        }
+      }
+      if (usable) {
+        out.V.col(j) = v;
+        done[static_cast<std::size_t>(j)] = true;
+      }
     } else {
       out.sigma(j) = 0.0;
     }
