@@ -134,18 +134,14 @@ IkOutput ik_step(const ControllerConfig& cfg, const IkInput& in, IkState& st) no
       if (u_locked(i) != target) status |= kBrakeSaturated;  // arrives too fast: full braking
     }
     const auto free = static_cast<JointMask>(kAllJoints & ~locked);
-    Vec6 u_free = u_tilde;
     if (p.compensate_locked && free != 0) {
-      // eq. (10): the free joints solve for w - J_L u_L.
-      Vec6 uL = Vec6::Zero();
-      for (int i = 0; i < kJoints; ++i) {
-        if (has_joint(locked, i)) uL(i) = u_locked(i);
-      }
-      u_free = task_priority(tk.J, w - tk.J * uL, free, p.epsilon, p.lambda_max).u;
+      // eq. (10): the free joints solve for w - J_L u_L (u_locked is 0 on free joints).
+      Vec6 u_free = task_priority(tk.J, w - tk.J * u_locked, free, p.epsilon, p.lambda_max).u;
       if (!all_finite(u_free)) u_free.setZero();
       ++d.lock_passes;
+      sc = scale_into_box(u_free, u_prev, box, free, p.scaling);
     }
-    sc = scale_into_box(u_free, u_prev, box, free, p.scaling);
+    // Without compensation the free joints keep ũ, the first pass's sc.u.
     for (int i = 0; i < kJoints; ++i) u(i) = has_joint(locked, i) ? u_locked(i) : sc.u(i);
   }
 
