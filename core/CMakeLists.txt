@@ -6,7 +6,8 @@ add_library(cms_core STATIC
   src/joint_limit.cpp
   src/task_priority.cpp
   src/ik_step.cpp
-  src/status.cpp)
+  src/status.cpp
+  src/reference_datagram.cpp)
 add_library(cms::core ALIAS cms_core)
 target_include_directories(cms_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cms_core PUBLIC Eigen3::Eigen)

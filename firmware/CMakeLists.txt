@@ -1,6 +1,10 @@
 # firmware: the cms-ik executable and the host-side library behind it
 # (CLI, scenarios, reference files, run log and summary, offline simulator).
+find_package(nlohmann_json 3 REQUIRED)
+
 add_library(cms_app STATIC
+  src/config_file.cpp
+  src/config_command.cpp
   src/number_text.cpp
   src/reference_csv.cpp
   src/scenarios.cpp
@@ -8,9 +12,26 @@ add_library(cms_app STATIC
   src/run_summary.cpp
   src/simulate.cpp
   src/simulate_command.cpp
+  src/run_command.cpp
+  src/rt/loop_clock.cpp
+  src/rt/rt_loop.cpp
+  src/rt/log_drain.cpp
+  src/rt/realtime.cpp
+  src/rt/stop_signal.cpp
+  src/rt/reference_factory.cpp
+  src/rt/rt_summary.cpp
+  src/rt/run_session.cpp
+  src/rt/stream_filter.cpp
+  src/rt/udp_reference.cpp
+  src/rt/udp_endpoint.cpp
   src/cli.cpp)
 target_include_directories(cms_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cms_app PUBLIC cms::core)
+# The real-time loop (cms-ik run): the drive it talks to, and its log writer thread.
+find_package(Threads REQUIRED)
+target_link_libraries(cms_app PUBLIC cms::hal Threads::Threads)
+# The config file's reader; the drive's delay capacity for its validation.
+target_link_libraries(cms_app PRIVATE nlohmann_json::nlohmann_json cms::hal)
 target_compile_definitions(cms_app PRIVATE CMS_IK_VERSION="${PROJECT_VERSION}")
 cms_set_warnings(cms_app)
 

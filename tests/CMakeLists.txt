@@ -15,11 +15,37 @@ function(cms_add_test)
   target_compile_definitions(${T_NAME} PRIVATE CMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                CMS_BINARY_DIR="${PROJECT_BINARY_DIR}")
   cms_set_warnings(${T_NAME})
+  if(CMAKE_CROSSCOMPILING AND T_NAME IN_LIST CMS_HOST_ONLY_TESTS)
+    return()  # built (it must compile for the target), not registered
+  endif()
   doctest_discover_tests(${T_NAME} TEST_PREFIX "${T_NAME}:" PROPERTIES LABELS ${T_LABEL})
+  if(CMAKE_CROSSCOMPILING)
+    # Discovered tests exist only at ctest time; this include file runs after doctest's and
+    # adds the `cross` label to each of them (PROPERTIES above cannot carry a list).
+    set(_labels_file "${CMAKE_CURRENT_BINARY_DIR}/${T_NAME}_cross_labels.cmake")
+    file(WRITE "${_labels_file}"
+         "foreach(t IN LISTS ${T_NAME}_TESTS)\n"
+         "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABEL};cross\")\n"
+         "endforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_labels_file}")
+  endif()
 endfunction()
+
+# Cross builds (toolchains/, presets aarch64 and armhf) run the tests under qemu-user. These
+# executables start host processes (the cms-ik executable, python3) by a shell command, which
+# cannot run a target binary there: built, but not registered. The cross preset checks the
+# executable itself by comparing its Section V run with the host's (tests/cross/).
+set(CMS_HOST_ONLY_TESTS test_cli test_udp_reference)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/oracle_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/alloc_property_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/integration/tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/integration/config_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/hal/tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/integration/udp_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/integration/rt_tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/timing/tests.cmake)
+if(CMAKE_CROSSCOMPILING)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/cross/tests.cmake)
+endif()

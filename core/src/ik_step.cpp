@@ -6,6 +6,7 @@
 #include "cms/core/jacobi_svd.hpp"
 #include "cms/core/joint_limit.hpp"
 #include "cms/core/task_priority.hpp"
+#include "cms/core/work_counters.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -41,6 +42,7 @@ Vec6 clik_rate(const IkParams& p, const Vec6& r_d, const Vec6& rd_dot, const Vec
 IkOutput ik_step(const ControllerConfig& cfg, const IkInput& in, IkState& st) noexcept {
   const RobotModel& m = cfg.robot;
   const IkParams& p = cfg.ik;
+  CMS_WORK_COUNT(ik_cycles += 1);
   IkOutput out;
   IkDiagnostics& d = out.diag;
   Status status = kStatusOk;
@@ -102,7 +104,7 @@ IkOutput ik_step(const ControllerConfig& cfg, const IkInput& in, IkState& st) no
   const TaskPriorityResult tp = task_priority(tk.J, w, kAllJoints, p.epsilon, p.lambda_max);
   d.sigma_P = tp.sigma_P;
   d.sigma_S = tp.sigma_S;
-  d.sigma_T = min_singular_value(jacobi_svd(tk.J));
+  d.sigma_T = jacobi_singular_values(tk.J)(kJoints - 1);  // = jacobi_svd(J).sigma, without U and V
   Vec6 u_tp = tp.u;
   if (!all_finite(u_tp)) u_tp.setZero();  // unreachable with finite J and w; belt and braces
 
@@ -119,6 +121,7 @@ IkOutput ik_step(const ControllerConfig& cfg, const IkInput& in, IkState& st) no
   JointMask locked = 0;
   Vec6 u_locked = Vec6::Zero();
   for (int pass = 0; pass < kJoints; ++pass) {
+    CMS_WORK_COUNT(ik_lock_loop += 1);
     JointMask newly = 0;
     for (int i = 0; i < kJoints; ++i) {
       if (!has_joint(locked, i) && (u(i) > caps.hi(i) || u(i) < caps.lo(i))) {

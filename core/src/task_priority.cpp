@@ -2,11 +2,13 @@
 #include "cms/core/task_priority.hpp"
 
 #include "cms/core/damped_inverse.hpp"
+#include "cms/core/work_counters.hpp"
 
 namespace cms::core {
 
 TaskPriorityResult task_priority(const Mat6& J, const Vec6& w, JointMask free, double eps,
                                  double lambda_max) noexcept {
+  CMS_WORK_COUNT(task_priority_calls += 1);
   Mat6 Ju = J;
   for (int i = 0; i < kJoints; ++i) {
     if (!has_joint(free, i)) Ju.col(i).setZero();

@@ -2,6 +2,8 @@
 // Slab intersection of a line with a box; exact minimisation for the closest point.
 #include "cms/core/velocity_box.hpp"
 
+#include "cms/core/work_counters.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -60,6 +62,7 @@ double closest_line_parameter(const Vec6& v, const JointBox& box, JointMask mask
   double best_s = 0.0;
   double best_d = dist_sq(0.0, v, box, mask);
   for (std::size_t k = 0; k < n; ++k) {
+    CMS_WORK_COUNT(closest_pieces += 1);
     const double a = bp[k];
     const double b = (k + 1 < n) ? bp[k + 1] : kInf;
     // Active set on (a, b): evaluate at an interior point.
@@ -109,6 +112,7 @@ JointBox velocity_box(const RobotModel& m, double Ts, const Vec6& u_prev) noexce
 
 ScaleResult scale_into_box(const Vec6& v, const Vec6& u_prev, const JointBox& box, JointMask mask,
                            ScalingPolicy policy) noexcept {
+  CMS_WORK_COUNT(scale_calls += 1);
   ScaleResult r{v, 1.0, ScaleCase::Inside};
   if (box.contains(v, mask)) return r;
 

@@ -2,7 +2,9 @@
 // so they cannot drift from it) and the dispatch to the simulate command.
 #include "cli.hpp"
 
+#include "config_command.hpp"
 #include "number_text.hpp"
+#include "run_command.hpp"
 #include "scenarios.hpp"
 #include "text_cat.hpp"
 
@@ -25,6 +27,7 @@ struct OptionSpec {
 constexpr OptionSpec kOptions[] = {
     {"--scenario", "NAME"},
     {"--reference", "FILE.csv"},
+    {"--config", "FILE.json"},
     {"--duration", "S"},
     {"--log", "FILE.csv"},
     {"--summary", "FILE.json"},
@@ -59,7 +62,9 @@ Failure usage_error(const std::string& what) {
   return fail(cat("cms-ik simulate: ", what, " (see cms-ik simulate --help)"));
 }
 
-Outcome<core::Vec6> parse_start_deg(std::string_view text, const core::RobotModel& m) {
+//! Numbers only: the range is checked against the effective configuration's
+//! limits (check_start_pose), which --config may change.
+Outcome<core::Vec6> parse_start_deg(std::string_view text) {
   std::vector<std::string_view> fields;
   for (std::size_t start = 0;;) {
     const std::size_t comma = text.find(',', start);
@@ -80,13 +85,7 @@ Outcome<core::Vec6> parse_start_deg(std::string_view text, const core::RobotMode
       return usage_error(
           cat("--start-deg value ", j, " '", field, "' is not a finite number, expected an angle in degrees"));
     }
-    const double rad = core::deg2rad(deg);
-    if (!(rad >= m.q_min_rad(i) && rad <= m.q_max_rad(i))) {
-      return usage_error(cat("--start-deg: joint ", j, " (A", j, ") = ", fmt("%g", deg), " deg is outside its range [",
-                             fmt("%g", core::rad2deg(m.q_min_rad(i))), ", ", fmt("%g", core::rad2deg(m.q_max_rad(i))),
-                             "] deg"));
-    }
-    q(i) = rad;
+    q(i) = core::deg2rad(deg);
   }
   return q;
 }
@@ -151,7 +150,6 @@ int run_simulate(std::span<const std::string_view> args, std::FILE* out, std::FI
 }  // namespace
 
 Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view> args) {
-  const core::RobotModel robot = core::paper_default().robot;
   SimulateOptions o;
   std::set<std::string_view> seen;
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -192,6 +190,9 @@ Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view
       Outcome<double> d = parse_duration(value);
       if (!d) return fail(d.error());
       o.duration_s = d.value();
+    } else if (name == "--config") {
+      if (value.empty()) return usage_error("--config needs a file name, expected --config FILE.json");
+      o.config_file = std::string(value);
     } else if (name == "--log") {
       if (value.empty()) return usage_error("--log needs a file name, expected --log FILE.csv");
       o.log_file = std::string(value);
@@ -209,7 +210,7 @@ Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view
         return usage_error(cat("--scaling '", value, "' is not a policy, expected increment or closest"));
       }
     } else if (name == "--start-deg") {
-      Outcome<core::Vec6> q = parse_start_deg(value, robot);
+      Outcome<core::Vec6> q = parse_start_deg(value);
       if (!q) return fail(q.error());
       o.start_q_rad = q.value();
     } else if (name == "--list-scenarios") {
@@ -236,12 +237,16 @@ std::string main_help() {
              "\n"
              "Usage:\n"
              "  cms-ik simulate [options]  run the IK offline on the ideal joint model; write a log and a summary\n"
+             "  cms-ik run --drive sim [options]\n"
+             "                            run the IK in real time (every Ts) on the simulated drive; log, summary\n"
+             "  cms-ik config --dump       print the effective configuration (JSON; --config FILE, --check FILE)\n"
              "  cms-ik --help              show this text\n"
              "  cms-ik --version           print the version\n"
              "\n"
-             "'cms-ik simulate --help' lists the simulator's options.\n"
+             "'cms-ik simulate --help' and 'cms-ik run --help' list their options.\n"
              "Exit codes: 0 success; 1 a run failed while writing its output; 2 bad command line or input file\n"
-             "(nothing was run).\n");
+             "(nothing was run); run also: 1 its safe stop timed out, 3 drive fault, 6 too many consecutive\n"
+             "overruns, 7 a --realtime-required step failed.\n");
 }
 
 std::string simulate_help() {
@@ -276,6 +281,12 @@ std::string simulate_help() {
                  "columns, else the slope. Before the first row: the first row; after the\n"
                  "last: the last row, rate 0. A malformed file is rejected before the run,\n"
                  "with the line:column of its first problem.");
+  h += "Configuration:\n";
+  h += help_line("--config",
+                 "configuration file (JSON; robot model, limits, gains, Ts, policies;\n"
+                 "keys left out keep the built-in values quoted here). Checked before\n"
+                 "the run; --no-compensation and --scaling override it.\n"
+                 "'cms-ik config --help' describes the format.");
   h += "Run:\n";
   h += help_line("--duration",
                  cat("simulated time in s, > 0 and <= ", fmt("%g", kMaxDuration_s), "\n(default: the scenario's, ",
@@ -305,7 +316,7 @@ std::string simulate_help() {
 
 int run_cli(std::span<const std::string_view> args, std::FILE* out, std::FILE* err) {
   if (args.empty()) {
-    std::fprintf(err, "cms-ik: no command given, expected 'simulate', --help or --version\n");
+    std::fprintf(err, "cms-ik: no command given, expected 'simulate', 'run', --help or --version\n");
     return kExitUsage;
   }
   const std::string_view cmd = args[0];
@@ -318,11 +329,13 @@ int run_cli(std::span<const std::string_view> args, std::FILE* out, std::FILE* e
     return kExitOk;
   }
   if (cmd == "simulate") return run_simulate(args.subspan(1), out, err);
+  if (cmd == "run") return run_run_cli(args.subspan(1), out, err);
+  if (cmd == "config") return run_config_command(args.subspan(1), out, err);
   if (cmd.substr(0, 1) == "-") {
-    std::fprintf(err, "cms-ik: unknown option '%s', expected 'simulate', --help or --version\n",
+    std::fprintf(err, "cms-ik: unknown option '%s', expected 'simulate', 'run', --help or --version\n",
                  std::string(cmd).c_str());
   } else {
-    std::fprintf(err, "cms-ik: unknown command '%s', expected 'simulate' (see cms-ik --help)\n",
+    std::fprintf(err, "cms-ik: unknown command '%s', expected 'simulate', 'run' or 'config' (see cms-ik --help)\n",
                  std::string(cmd).c_str());
   }
   return kExitUsage;

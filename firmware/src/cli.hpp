@@ -12,8 +12,9 @@
 
 namespace cms::app {
 
-//! Parse the arguments after `simulate`. Checks values (ranges, joint limits,
-//! scenario names) but touches no file.
+//! Parse the arguments after `simulate`. Checks values (ranges, scenario names)
+//! but touches no file; the joint limits (which --config may change) are
+//! checked by run_simulate_command.
 Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view> args);
 
 std::string main_help();

@@ -47,7 +47,7 @@ RunLogWriter::~RunLogWriter() {
   if (f_ != nullptr) std::fclose(f_);
 }
 
-Outcome<Done> RunLogWriter::open(const std::string& path) {
+Outcome<Done> RunLogWriter::open(const std::string& path, const std::vector<std::string>& extra_columns) {
   if (f_ != nullptr) std::fclose(f_);
   path_ = path;
   f_ = std::fopen(path.c_str(), "wb");
@@ -59,12 +59,13 @@ Outcome<Done> RunLogWriter::open(const std::string& path) {
     if (!header.empty()) header += ',';
     header += c;
   }
+  for (const std::string& c : extra_columns) header += cat(",", c);
   header += '\n';
   std::fwrite(header.data(), 1, header.size(), f_);
   return Done{};
 }
 
-void RunLogWriter::write(const LogRow& row) {
+void RunLogWriter::write(const LogRow& row, std::string_view extra) {
   if (f_ == nullptr) return;
   line_.clear();
   const core::IkDiagnostics& d = row.diag;
@@ -81,6 +82,8 @@ void RunLogWriter::write(const LogRow& row) {
   add_integer(line_, static_cast<unsigned long>(d.locked));
   add_integer(line_, static_cast<unsigned long>(d.status));
   add_integer(line_, static_cast<unsigned long>(d.lock_passes < 0 ? 0 : d.lock_passes));
+  line_.append(extra);
+  if (!extra.empty()) line_ += ',';
   line_.back() = '\n';
   std::fwrite(line_.data(), 1, line_.size(), f_);
 }

@@ -32,9 +32,11 @@ class RunLogWriter {
   RunLogWriter(const RunLogWriter&) = delete;
   RunLogWriter& operator=(const RunLogWriter&) = delete;
 
-  //! Create or truncate the file and write the header.
-  Outcome<Done> open(const std::string& path);
-  void write(const LogRow& row);
+  //! Create or truncate the file and write the header; `extra_columns` (cms-ik run's
+  //! timing and drive columns) follow the standard ones.
+  Outcome<Done> open(const std::string& path, const std::vector<std::string>& extra_columns = {});
+  //! `extra`: the values of the extra columns, comma-separated, no newline.
+  void write(const LogRow& row, std::string_view extra = {});
   //! Flush and close; reports any write error that happened since open().
   Outcome<Done> close();
 

@@ -149,7 +149,7 @@ std::string summary_json(const RunSummary& s) {
   };
   auto count = [](std::uint64_t n) { return std::to_string(n); };
 
-  field("tool", json_string("cms-ik simulate"));
+  field("tool", json_string(in.tool));
   field("scenario", in.scenario.empty() ? "null" : json_string(in.scenario));
   field("compensation", in.compensation ? "true" : "false");
   field("scaling", json_string(scaling_name(in.scaling)));
@@ -192,7 +192,10 @@ std::string summary_json(const RunSummary& s) {
   }
   field("status_cycles", cat(bits, "}"));
   field("final_q_rad", json_vec(f.final_q_rad));
-  field("final_u_rad_s", json_vec(f.final_u_rad_s), true);
+  field("final_u_rad_s", json_vec(f.final_u_rad_s), s.extra_fields.empty());
+  for (std::size_t i = 0; i < s.extra_fields.size(); ++i) {
+    field(s.extra_fields[i].first.c_str(), s.extra_fields[i].second, i + 1 == s.extra_fields.size());
+  }
   return j + "}\n";
 }
 
@@ -212,8 +215,8 @@ void print_summary(const RunSummary& s, std::FILE* out) {
   const RunInfo& in = s.info;
   const RunFigures& f = s.figures;
   const std::string source = in.scenario.empty() ? cat("reference ", in.reference_file) : cat("scenario ", in.scenario);
-  std::fprintf(out, "cms-ik simulate: %s, %llu cycles of %.0f ms (%.3f s), compensation %s, scaling %s: %s\n",
-               source.c_str(), static_cast<unsigned long long>(f.cycles), in.Ts_s * 1e3, f.duration_s,
+  std::fprintf(out, "%s: %s, %llu cycles of %.0f ms (%.3f s), compensation %s, scaling %s: %s\n",
+               in.tool.c_str(), source.c_str(), static_cast<unsigned long long>(f.cycles), in.Ts_s * 1e3, f.duration_s,
                in.compensation ? "on" : "off", scaling_name(in.scaling), f.exit_reason.c_str());
   std::fprintf(out, "  constraint violations: position %llu, velocity %llu, acceleration %llu\n",
                static_cast<unsigned long long>(f.violations.position),
@@ -242,8 +245,8 @@ void print_summary(const RunSummary& s, std::FILE* out) {
   std::fprintf(out, "  final q (deg):");
   for (int i = 0; i < core::kJoints; ++i) std::fprintf(out, " %.2f", core::rad2deg(f.final_q_rad(i)));
   std::fprintf(out, "; final |u| max %.3f deg/s\n", core::rad2deg(f.final_u_rad_s.cwiseAbs().maxCoeff()));
-  std::fprintf(out, "  ik_step compute: median %.1f us, p99 %.1f us, max %.1f us\n", f.compute.median_us,
-               f.compute.p99_us, f.compute.max_us);
+  std::fprintf(out, "  %s compute: median %.1f us, p99 %.1f us, max %.1f us\n", in.compute_what.c_str(),
+               f.compute.median_us, f.compute.p99_us, f.compute.max_us);
   std::fprintf(out, "  log: %s  summary: %s\n", in.log_file.c_str(), in.summary_file.c_str());
 }
 

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace cms::app {
@@ -23,6 +24,8 @@ inline double constraint_tol(double bound) noexcept { return kConstraintRelTol *
 
 //! What was run, filled in by whoever sets the run up.
 struct RunInfo {
+  std::string tool = "cms-ik simulate";   //!< the subcommand that ran, first field of the summary
+  std::string compute_what = "ik_step";   //!< what compute_us timed (cms-ik run: the whole cycle)
   std::string scenario;        //!< empty when the reference came from a file
   std::string reference_file;  //!< empty for a scenario
   bool compensation = true;
@@ -72,6 +75,9 @@ struct RunFigures {
 struct RunSummary {
   RunInfo info;
   RunFigures figures;
+  //! Further top-level fields (key, JSON value text), appended after the common ones:
+  //! cms-ik run's timing, drive and reference-input figures.
+  std::vector<std::pair<std::string, std::string>> extra_fields;
 };
 
 //! Folds cycles into RunFigures; the only state kept per cycle is the compute time.

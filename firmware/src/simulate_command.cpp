@@ -2,6 +2,7 @@
 // start pose, duration, outputs. Everything that can be wrong is checked first.
 #include "simulate_command.hpp"
 
+#include "config_file.hpp"
 #include "reference_csv.hpp"
 #include "run_log.hpp"
 #include "scenarios.hpp"
@@ -40,17 +41,32 @@ Outcome<Done> probe_writable(const std::string& path, const char* what) {
 
 }  // namespace
 
+Outcome<Done> check_start_pose(const core::Vec6& q_rad, const core::RobotModel& m, bool from_option) {
+  for (int i = 0; i < core::kJoints; ++i) {
+    if (q_rad(i) >= m.q_min_rad(i) && q_rad(i) <= m.q_max_rad(i)) continue;
+    char buf[200];
+    const std::string j = std::to_string(i + 1);
+    std::snprintf(buf, sizeof buf, " = %g deg is outside its range [%g, %g] deg", core::rad2deg(q_rad(i)),
+                  core::rad2deg(m.q_min_rad(i)), core::rad2deg(m.q_max_rad(i)));
+    return fail(cat(from_option ? "--start-deg: " : "the scenario's start pose: ", "joint ", j, " (A", j, ")", buf));
+  }
+  return Done{};
+}
+
 CommandResult run_simulate_command(const SimulateOptions& o) {
   if (o.scenario && o.reference) {
     return usage_failure("--scenario and --reference are mutually exclusive, expected one of them");
   }
-  core::ControllerConfig cfg = core::paper_default();
-  cfg.ik.compensate_locked = o.compensation;
-  cfg.ik.scaling = o.scaling;
+  Outcome<AppConfig> app = effective_config(o.config_file);
+  if (!app) return usage_failure(app.error());
+  if (o.compensation) app.value().controller.ik.compensate_locked = *o.compensation;
+  if (o.scaling) app.value().controller.ik.scaling = *o.scaling;
+  if (Outcome<Done> ok = validate(app.value()); !ok) return usage_failure(ok.error());
+  const core::ControllerConfig& cfg = app.value().controller;
 
   RunInfo info;
-  info.compensation = o.compensation;
-  info.scaling = o.scaling;
+  info.compensation = cfg.ik.compensate_locked;
+  info.scaling = cfg.ik.scaling;
   info.Ts_s = cfg.ik.Ts_s;
   info.log_file = o.log_file;
   info.summary_file = o.summary_file;
@@ -83,6 +99,9 @@ CommandResult run_simulate_command(const SimulateOptions& o) {
     setup.reference = &*scenario_ref;
     setup.duration_s = o.duration_s.value_or(s->default_duration_s);
   }
+  if (Outcome<Done> ok = check_start_pose(setup.q_start_rad, cfg.robot, o.start_q_rad.has_value()); !ok) {
+    return usage_failure(ok.error());
+  }
   info.q_start_rad = setup.q_start_rad;
   if (!(setup.duration_s > 0.0 && setup.duration_s <= kMaxDuration_s)) {
     char buf[96];
@@ -103,7 +122,7 @@ CommandResult run_simulate_command(const SimulateOptions& o) {
   if (Outcome<Done> opened = log.open(o.log_file); !opened) return usage_failure(opened.error());
 
   CommandResult result;
-  result.summary = RunSummary{info, simulate(setup, &log)};
+  result.summary = RunSummary{info, simulate(setup, &log), {}};
   if (Outcome<Done> closed = log.close(); !closed) {
     result.exit_code = kExitRunFailed;
     result.error = cat("cms-ik simulate: ", closed.error());

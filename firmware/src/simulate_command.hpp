@@ -3,6 +3,7 @@
 #pragma once
 
 #include "exit_codes.hpp"
+#include "outcome.hpp"
 
 #include "run_summary.hpp"
 
@@ -28,8 +29,10 @@ struct SimulateOptions {
   std::optional<double> duration_s;      //!< none: the scenario's, or the file's last t + kReferenceTail_s
   std::string log_file = "cms-ik-log.csv";
   std::string summary_file = "cms-ik-summary.json";
-  bool compensation = true;
-  core::ScalingPolicy scaling = core::ScalingPolicy::IncrementScaling;
+  std::optional<std::string> config_file;  //!< --config FILE.json; none: the built-in configuration
+  //! Overrides of the configuration's ik.compensate_locked / ik.scaling; none: as configured.
+  std::optional<bool> compensation;
+  std::optional<core::ScalingPolicy> scaling;
   std::optional<core::Vec6> start_q_rad;  //!< none: the scenario's start, paper_q0() for a file
   bool list_scenarios = false;
   bool quiet = false;
@@ -42,9 +45,14 @@ struct CommandResult {
   std::optional<RunSummary> summary;  //!< present when the run took place
 };
 
-//! Loads the reference, opens both outputs, runs, writes the summary. Input
-//! problems (unknown scenario, malformed file, unwritable path) are found before
+//! Loads the configuration and the reference, checks the start pose against the
+//! configured joint limits, opens both outputs, runs, writes the summary. Input
+//! problems (bad config, unknown scenario, malformed file, unwritable path) are found before
 //! the first cycle and give kExitUsage; a write failure after the run kExitRunFailed.
 CommandResult run_simulate_command(const SimulateOptions& o);
+
+//! Start pose inside [q_min, q_max] of `m`, else which joint is not, in degrees
+//! (`from_option`: the pose came from --start-deg, not from the scenario).
+Outcome<Done> check_start_pose(const core::Vec6& q_rad, const core::RobotModel& m, bool from_option);
 
 }  // namespace cms::app

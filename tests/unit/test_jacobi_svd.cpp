@@ -383,6 +383,8 @@ Verdict compare_with_eigen(const Mat<M>& A) {
   const double nA = se(0);
 
   v.shape = s.status == SvdStatus::Ok && s.sigma.allFinite() && s.U.allFinite() && s.V.allFinite();
+  // The values-only variant (sigma_T of the cycle) must be bit-identical to the full SVD's.
+  v.shape = v.shape && (jacobi_singular_values(A).array() == s.sigma.array()).all();
   for (int i = 0; i < M; ++i) {
     v.shape = v.shape && s.sigma(i) >= 0.0 && (i == 0 || s.sigma(i) <= s.sigma(i - 1));
     const double tol = std::max(kSigmaRel * se(i), kSigmaAbs * nA);

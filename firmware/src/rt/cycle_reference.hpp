@@ -4,9 +4,27 @@
 
 #include "reference_source.hpp"
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 
 namespace cms::app {
+
+//! A source's own fault and drop counters for the run summary (the UDP stream's
+//! drops per reason, ...): a fixed table of static names, so filling it costs nothing.
+struct ReferenceCounters {
+  static constexpr std::size_t kMax = 16;
+  std::array<const char*, kMax> names{};  //!< static strings, JSON-safe keys
+  std::array<std::uint64_t, kMax> values{};
+  std::size_t count = 0;
+  //! Appends one counter; beyond kMax it is dropped (a source has only a few).
+  void add(const char* name, std::uint64_t value) noexcept {
+    if (count == kMax) return;
+    names[count] = name;
+    values[count] = value;
+    ++count;
+  }
+};
 
 enum class StreamState : std::uint8_t {
   Waiting = 0,       //!< no sample accepted yet (robot held at rest)
@@ -23,6 +41,9 @@ class CycleReference {
   virtual RefSample next(std::uint64_t cycle, double t_s) noexcept = 0;
   //! State after the last next() call; file and scenario sources are always Streaming.
   virtual StreamState state() const noexcept { return StreamState::Streaming; }
+  //! Adds this source's counters to `out` (for the summary, read after the loop).
+  //! Deterministic sources have none.
+  virtual void counters(ReferenceCounters& out) const noexcept { (void)out; }
 };
 
 //! Adapter for the deterministic sources (scenarios, CSV files).

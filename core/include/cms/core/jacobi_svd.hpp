@@ -3,6 +3,7 @@
 #pragma once
 
 #include "cms/core/types.hpp"
+#include "cms/core/work_counters.hpp"
 
 #include <cmath>
 #include <limits>
@@ -66,6 +67,7 @@ namespace detail {
 template <int N, int M>
 void complete_column(Eigen::Matrix<double, N, M>& Q, const std::array<bool, static_cast<std::size_t>(M)>& done,
                      int j) noexcept {
+  CMS_WORK_COUNT(svd_completions += 1);
   double best_norm = -1.0;
   Eigen::Matrix<double, N, 1> best = Eigen::Matrix<double, N, 1>::Zero();
   for (int e = 0; e < N; ++e) {
@@ -84,6 +86,183 @@ void complete_column(Eigen::Matrix<double, N, M>& Q, const std::array<bool, stat
   Q.col(j) = best / best_norm;
 }
 
+
+//! Raw column storage of the sweeps: Cols<M, N>[j] is one contiguous column of N doubles.
+template <int M, int N>
+using Cols = double[static_cast<std::size_t>(M)][static_cast<std::size_t>(N)];
+template <int M>
+using Vals = double[static_cast<std::size_t>(M)];
+
+//! Pair order of one sweep: the round-robin ("tournament") ordering, M-1 rounds of M/2
+//! disjoint pairs (M rounds with a bye for odd M), every pair once per sweep as in the cyclic
+//! order. Consecutive pairs of a round share no column, so their dependency chains (dot
+//! product, two square roots, a division, the rotation) overlap in the CPU instead of waiting
+//! for each other: the cyclic order (0,1),(0,2),... makes every pair wait for the previous one.
+template <int M>
+struct PairOrder {
+  static constexpr int kPairs = M * (M - 1) / 2;
+  std::array<int, static_cast<std::size_t>(kPairs)> p{};
+  std::array<int, static_cast<std::size_t>(kPairs)> q{};
+};
+
+template <int M>
+constexpr PairOrder<M> round_robin_order() noexcept {
+  constexpr int K = M + (M % 2);  // players, with a bye (index M) for odd M
+  PairOrder<M> o{};
+  std::array<int, static_cast<std::size_t>(K)> seat{};
+  for (int i = 0; i < K; ++i) seat[static_cast<std::size_t>(i)] = i;
+  std::size_t n = 0;
+  for (int round = 0; round < K - 1; ++round) {
+    for (int i = 0; i < K / 2; ++i) {
+      const int a = seat[static_cast<std::size_t>(i)];
+      const int b = seat[static_cast<std::size_t>(K - 1 - i)];
+      if (a < M && b < M) {
+        o.p[n] = a < b ? a : b;
+        o.q[n] = a < b ? b : a;
+        ++n;
+      }
+    }
+    const int last = seat[static_cast<std::size_t>(K - 1)];  // seat 0 stays, the others rotate
+    for (int i = K - 1; i > 1; --i) seat[static_cast<std::size_t>(i)] = seat[static_cast<std::size_t>(i - 1)];
+    if (K > 1) seat[1] = last;
+  }
+  return o;
+}
+
+//! Squared norm and dot product of two N-vectors with two interleaved partial sums: half the
+//! dependent additions of a running sum, and the compiler maps the pairs onto SIMD lanes.
+template <int N>
+inline double dot2(const double* a, const double* b) noexcept {
+  double s0 = 0.0;
+  double s1 = 0.0;
+  for (int r = 0; r + 1 < N; r += 2) {
+    s0 += a[r] * b[r];
+    s1 += a[r + 1] * b[r + 1];
+  }
+  if constexpr (N % 2 != 0) s0 += a[N - 1] * b[N - 1];
+  return s0 + s1;
+}
+
+//! The rotation sweeps on raw column arrays. W[j] is column j of the scaled A^T (row j of A),
+//! VB[j] column j of V_B (skipped when kVectors is false). nrm[j] = |W[j]|^2 on return.
+//! Returns sweeps_to_converge. Every sweep visits every pair; a pair that needs no rotation
+//! gets the identity, applied like any other, so the work does not depend on the data.
+template <int M, int N, bool kVectors>
+int jacobi_sweep_all(Cols<M, N>& W, Cols<M, M>& VB, Vals<M>& nrm, double floor_sq) noexcept {
+  constexpr PairOrder<M> kOrder = round_robin_order<M>();
+  constexpr double kTolSq = kJacobiTol * kJacobiTol;
+  constexpr int kSweeps = jacobi_sweeps(M);
+  for (int j = 0; j < M; ++j) nrm[j] = dot2<N>(W[j], W[j]);
+  int converged = 0;
+  for (int sweep = 0; sweep < kSweeps; ++sweep) {
+    CMS_WORK_COUNT(svd_sweeps[M] += 1);
+    bool rotated = false;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(PairOrder<M>::kPairs); ++k) {
+      const int p = kOrder.p[k];
+      const int q = kOrder.q[k];
+      double* wp = W[p];
+      double* wq = W[q];
+      const double alpha = nrm[p];
+      const double beta = nrm[q];
+      const double gamma = Eigen::Map<const Eigen::Matrix<double, N, 1>>(wp).dot(Eigen::Map<const Eigen::Matrix<double, N, 1>>(wq));
+      // |gamma| > tol sqrt(alpha beta), squared: no square root in the test. The scaling of
+      // the input (max |w_ij| in [1/2, 1), ||W||_F >= 1/2) keeps every square here finite and normal.
+      // Plain comparisons, not std::fmin: the data is finite here, and fmin is a library call
+      // (NaN rules) that makes the compiler spill every SIMD register around it.
+      const bool needed = (alpha > floor_sq) & (beta > floor_sq) & (gamma * gamma > kTolSq * alpha * beta);
+      double c = 1.0;
+      double s = 0.0;
+      CMS_WORK_COUNT(svd_pairs[M] += 1);
+      if (needed) {
+        CMS_WORK_COUNT(svd_rotations[M] += 1);
+        // Rutishauser's rotation, t = sgn(zeta) / (|zeta| + sqrt(1 + zeta^2)) with
+        // zeta = (beta - alpha) / (2 gamma), multiplied through by 2|gamma|: t = num / den with
+        // num = sgn(beta - alpha) 2 gamma, den = |beta - alpha| + sqrt((beta - alpha)^2 + 4 gamma^2),
+        // and then c = den / h, s = num / h with h = sqrt(den^2 + num^2) = den sqrt(1 + t^2).
+        // Two square roots and one division in a row instead of three divisions and two roots;
+        // den is a sum of non-negative terms, so nothing cancels. (Computing this for every pair
+        // and selecting the identity without a branch was measured: 25 % slower.)
+        const double d = beta - alpha;
+        const double num = std::copysign(2.0, d) * gamma;
+        const double den = std::fabs(d) + std::sqrt(d * d + 4.0 * gamma * gamma);
+        const double inv_h = 1.0 / std::sqrt(den * den + num * num);
+        c = den * inv_h;
+        s = num * inv_h;
+      }
+      rotated = rotated || needed;
+      // Eigen's fixed-size maps put the N rows into SIMD lanes where the target has them (SSE2,
+      // NEON), with the same results as the scalar loop. The rotated columns' squared norms are
+      // taken fresh, never updated as alpha - t gamma, which cancels when a column is annihilated.
+      Eigen::Map<Eigen::Matrix<double, N, 1>> wpv(wp);
+      Eigen::Map<Eigen::Matrix<double, N, 1>> wqv(wq);
+      const Eigen::Matrix<double, N, 1> x = c * wpv - s * wqv;
+      const Eigen::Matrix<double, N, 1> y = s * wpv + c * wqv;
+      wpv = x;
+      wqv = y;
+      nrm[p] = x.squaredNorm();
+      nrm[q] = y.squaredNorm();
+      if constexpr (kVectors) {
+        Eigen::Map<Eigen::Matrix<double, M, 1>> vpv(VB[p]);
+        Eigen::Map<Eigen::Matrix<double, M, 1>> vqv(VB[q]);
+        const Eigen::Matrix<double, M, 1> vx = c * vpv - s * vqv;
+        const Eigen::Matrix<double, M, 1> vy = s * vpv + c * vqv;
+        vpv = vx;
+        vqv = vy;
+      }
+    }
+    if (!rotated && converged == 0) converged = sweep + 1;  // 1-based
+  }
+  return converged;
+}
+
+//! Scale by a power of two into W (row j of A times 2^-e, max |w_ij| in [1/2, 1)), so that
+//! neither squares nor products over- or underflow. A power of two makes the scaling exact
+//! (and a multiplication, not 36 divisions). Returns false if A holds NaN/Inf; e is the exponent
+//! to scale the singular values back with; `zero` is set for the zero matrix.
+template <int M, int N>
+bool load_scaled(const Eigen::Matrix<double, M, N>& A, Cols<M, N>& W, int& e, bool& zero) noexcept {
+  double amax = 0.0;
+  bool finite = true;
+  for (int c = 0; c < N; ++c) {
+    for (int r = 0; r < M; ++r) {
+      const double a = A(r, c);
+      finite = finite && std::isfinite(a);
+      const double m = std::fabs(a);
+      amax = m > amax ? m : amax;  // not std::fmax (a library call); NaN is caught by `finite`
+    }
+  }
+  e = 0;
+  zero = amax == 0.0;
+  if (!finite || zero) return finite;
+  static_cast<void>(std::frexp(amax, &e));  // amax = f 2^e, f in [1/2, 1)
+  // 2^-e overflows for a subnormal amax (e < -1021): then in two exact steps.
+  const double pre = e < -1000 ? 0x1p+600 : 1.0;
+  const double scale = std::ldexp(1.0, e < -1000 ? -e - 600 : -e);
+  for (int j = 0; j < M; ++j) {
+    for (int r = 0; r < N; ++r) W[j][r] = (A(j, r) * pre) * scale;
+  }
+  return true;
+}
+
+//! Column order by non-increasing norm (insertion sort, M <= 6).
+template <int M>
+std::array<int, static_cast<std::size_t>(M)> descending(const std::array<double, static_cast<std::size_t>(M)>& norms) noexcept {
+  std::array<int, static_cast<std::size_t>(M)> order{};
+  for (int j = 0; j < M; ++j) order[static_cast<std::size_t>(j)] = j;
+  for (int i = 1; i < M; ++i) {
+    const int key = order[static_cast<std::size_t>(i)];
+    int j = i - 1;
+    while (j >= 0 && norms[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])] <
+                         norms[static_cast<std::size_t>(key)]) {
+      order[static_cast<std::size_t>(j + 1)] = order[static_cast<std::size_t>(j)];
+      CMS_WORK_COUNT(svd_sort_shifts += 1);
+      --j;
+    }
+    order[static_cast<std::size_t>(j + 1)] = key;
+  }
+  return order;
+}
+
 }  // namespace detail
 
 //! One-sided Jacobi on B = A^T (N x M): rotate the M columns of W = B*V_B until
@@ -99,85 +278,40 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
   out.V.template topRows<M>().setIdentity();
   out.sigma.setZero();
 
-  // Scale to max |a_ij| = 1 so that neither squares nor products over/underflow.
-  double amax = 0.0;
-  bool finite = true;
-  for (int c = 0; c < N; ++c) {
-    for (int r = 0; r < M; ++r) {
-      const double a = A(r, c);
-      finite = finite && std::isfinite(a);
-      amax = std::fmax(amax, std::fabs(a));
-    }
-  }
-  if (!finite) {
+  CMS_WORK_COUNT(svd_calls[M] += 1);
+  // Scale to max |w_ij| in [1/2, 1) so that neither squares nor products over/underflow.
+  detail::Cols<M, N> W;
+  int e = 0;
+  bool zero = false;
+  if (!detail::load_scaled(A, W, e, zero)) {
+    CMS_WORK_COUNT(svd_early_returns[M] += 1);
     out.status = SvdStatus::NonFinite;
     return out;
   }
-  if (amax == 0.0) return out;  // zero matrix: sigma = 0 and any orthonormal U, V
-
-  Eigen::Matrix<double, N, M> W = A.transpose() / amax;
-  Eigen::Matrix<double, M, M> VB = Eigen::Matrix<double, M, M>::Identity();
-  // Rotations preserve ||W||_F, so the deflation level is fixed for the whole run.
-  // It also keeps zeta below 1/(8 eps)^2 (no overflow of zeta^2) and alpha*beta
-  // above 1e-59 (no underflow), since ||W||_F >= 1 after the scaling.
-  const double floor_sq = kJacobiDeflate * kJacobiDeflate * W.squaredNorm();
-
-  constexpr int kSweeps = jacobi_sweeps(M);
-  for (int sweep = 0; sweep < kSweeps; ++sweep) {
-    bool rotated = false;
-    for (int p = 0; p < M - 1; ++p) {
-      for (int q = p + 1; q < M; ++q) {
-        const double alpha = W.col(p).squaredNorm();
-        const double beta = W.col(q).squaredNorm();
-        const double gamma = W.col(p).dot(W.col(q));
-        const bool needed =
-            std::fmin(alpha, beta) > floor_sq && std::fabs(gamma) > kJacobiTol * std::sqrt(alpha * beta);
-        // Rutishauser's stable rotation; the identity is applied when not needed
-        // so every sweep does the same work whatever the data.
-        double c = 1.0;
-        double s = 0.0;
-        if (needed) {
-          const double zeta = (beta - alpha) / (2.0 * gamma);
-          const double t = std::copysign(1.0, zeta) / (std::fabs(zeta) + std::sqrt(1.0 + zeta * zeta));
-          c = 1.0 / std::sqrt(1.0 + t * t);
-          s = c * t;
-        }
-        rotated = rotated || needed;
-        for (int r = 0; r < N; ++r) {
-          const double wp = W(r, p);
-          const double wq = W(r, q);
-          W(r, p) = c * wp - s * wq;
-          W(r, q) = s * wp + c * wq;
-        }
-        for (int r = 0; r < M; ++r) {
-          const double vp = VB(r, p);
-          const double vq = VB(r, q);
-          VB(r, p) = c * vp - s * vq;
-          VB(r, q) = s * vp + c * vq;
-        }
-      }
-    }
-    if (!rotated && out.sweeps_to_converge == 0) out.sweeps_to_converge = sweep + 1;  // 1-based
+  if (zero) {
+    CMS_WORK_COUNT(svd_early_returns[M] += 1);
+    return out;  // zero matrix: sigma = 0 and any orthonormal U, V
   }
+
+  detail::Cols<M, M> VB;
+  for (int j = 0; j < M; ++j) {
+    for (int r = 0; r < M; ++r) VB[j][r] = r == j ? 1.0 : 0.0;
+  }
+  // Rotations preserve ||W||_F, so the deflation level is fixed for the whole run.
+  // Since ||W||_F >= 1/2 after the scaling, a rotated pair has alpha*beta > (4 eps)^4 > 1e-60
+  // and gamma^2 > 1e-91: no underflow in the rotation's squares.
+  double fro_sq = 0.0;
+  for (int j = 0; j < M; ++j) fro_sq += detail::dot2<N>(W[j], W[j]);
+  const double floor_sq = kJacobiDeflate * kJacobiDeflate * fro_sq;
+
+  detail::Vals<M> nrm;
+  out.sweeps_to_converge = detail::jacobi_sweep_all<M, N, true>(W, VB, nrm, floor_sq);
 
   // Column norms are the singular values; sort them (and the columns) descending.
   constexpr auto kM = static_cast<std::size_t>(M);
   std::array<double, kM> norms{};
-  std::array<int, kM> order{};
-  for (int j = 0; j < M; ++j) {
-    norms[static_cast<std::size_t>(j)] = W.col(j).norm();
-    order[static_cast<std::size_t>(j)] = j;
-  }
-  for (int i = 1; i < M; ++i) {  // insertion sort, M <= 6
-    const int key = order[static_cast<std::size_t>(i)];
-    int j = i - 1;
-    while (j >= 0 && norms[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])] <
-                         norms[static_cast<std::size_t>(key)]) {
-      order[static_cast<std::size_t>(j + 1)] = order[static_cast<std::size_t>(j)];
-      --j;
-    }
-    order[static_cast<std::size_t>(j + 1)] = key;
-  }
+  for (int j = 0; j < M; ++j) norms[static_cast<std::size_t>(j)] = std::sqrt(nrm[j]);
+  const std::array<int, kM> order = detail::descending<M>(norms);
 
   // Below this relative size a column is rounding noise with no reliable
   // direction (or exactly zero): its singular vector is completed instead.
@@ -190,10 +324,10 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
   for (int j = 0; j < M; ++j) {
     const int src = order[static_cast<std::size_t>(j)];
     const double n = norms[static_cast<std::size_t>(src)];
-    out.sigma(j) = n * amax;
-    out.U.col(j) = VB.col(src);
+    out.sigma(j) = std::ldexp(n, e);
+    out.U.col(j) = Eigen::Map<const Eigen::Matrix<double, M, 1>>(VB[src]);
     if (n > noise) {
-      const Eigen::Matrix<double, N, 1> v = W.col(src) / n;
+      const Eigen::Matrix<double, N, 1> v = Eigen::Map<const Eigen::Matrix<double, N, 1>>(W[src]) * (1.0 / n);
       bool usable = true;
       if (n * n <= floor_sq) {
         for (int k = 0; k < j; ++k) {
@@ -216,6 +350,37 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
     }
   }
   return out;
+}
+
+//! Singular values only, sorted: exactly jacobi_svd(A).sigma (the same rotations of the same
+//! columns), without accumulating V_B or building U and V. For sigma_T, which is a diagnostic.
+template <int M, int N>
+Eigen::Matrix<double, M, 1> jacobi_singular_values(const Eigen::Matrix<double, M, N>& A) noexcept {
+  CMS_WORK_COUNT(svd_calls[M] += 1);
+  Eigen::Matrix<double, M, 1> sigma = Eigen::Matrix<double, M, 1>::Zero();
+  detail::Cols<M, N> W;
+  int e = 0;
+  bool zero = false;
+  if (!detail::load_scaled(A, W, e, zero) || zero) {
+    CMS_WORK_COUNT(svd_early_returns[M] += 1);
+    return sigma;
+  }
+  detail::Cols<M, M> VB;  // not touched: kVectors = false
+  double fro_sq = 0.0;
+  for (int j = 0; j < M; ++j) fro_sq += detail::dot2<N>(W[j], W[j]);
+  const double floor_sq = kJacobiDeflate * kJacobiDeflate * fro_sq;
+  detail::Vals<M> nrm;
+  detail::jacobi_sweep_all<M, N, false>(W, VB, nrm, floor_sq);
+  constexpr auto kM = static_cast<std::size_t>(M);
+  std::array<double, kM> norms{};
+  for (int j = 0; j < M; ++j) norms[static_cast<std::size_t>(j)] = std::sqrt(nrm[j]);
+  const std::array<int, kM> order = detail::descending<M>(norms);
+  const double noise = norms[static_cast<std::size_t>(order[0])] * 1e-150;
+  for (int j = 0; j < M; ++j) {
+    const double n = norms[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])];
+    sigma(j) = n > noise ? std::ldexp(n, e) : 0.0;
+  }
+  return sigma;
 }
 
 //! Smallest singular value (sigma is sorted).

@@ -1,0 +1,108 @@
+// Encode/decode of the CMSR v1 reference datagram and its CRC-32. Bytes are
+// assembled with shifts so the result does not depend on the host's byte order.
+#include "cms/core/reference_datagram.hpp"
+
+#include <bit>
+#include <cmath>
+
+namespace cms::core {
+namespace {
+
+constexpr std::array<std::uint8_t, 4> kMagic = {'C', 'M', 'S', 'R'};
+
+constexpr std::array<std::uint32_t, 256> make_crc_table() noexcept {
+  std::array<std::uint32_t, 256> t{};
+  for (std::uint32_t n = 0; n < 256U; ++n) {
+    std::uint32_t c = n;
+    for (int k = 0; k < 8; ++k) c = (c & 1U) != 0U ? 0xEDB88320U ^ (c >> 1) : c >> 1;
+    t[n] = c;
+  }
+  return t;
+}
+// Built by the compiler: nothing runs at start-up and the table lives in .rodata.
+constexpr std::array<std::uint32_t, 256> kCrcTable = make_crc_table();
+static_assert(kCrcTable[1] == 0x77073096U && kCrcTable[255] == 0x2D02EF8DU, "CRC-32 table (zlib) mismatch");
+
+template <class U>
+void put_le(std::span<std::uint8_t, kRefDatagramSize> out, std::size_t off, U v) noexcept {
+  for (std::size_t i = 0; i < sizeof(U); ++i) out[off + i] = static_cast<std::uint8_t>(v >> (8U * i));
+}
+
+template <class U>
+U get_le(std::span<const std::uint8_t> in, std::size_t off) noexcept {
+  U v = 0;
+  for (std::size_t i = 0; i < sizeof(U); ++i) v = static_cast<U>(v | (static_cast<U>(in[off + i]) << (8U * i)));
+  return v;
+}
+
+void put_vec6(std::span<std::uint8_t, kRefDatagramSize> out, std::size_t off, const Vec6& v) noexcept {
+  for (int i = 0; i < kTask; ++i) {
+    put_le<std::uint64_t>(out, off + 8U * static_cast<std::size_t>(i), std::bit_cast<std::uint64_t>(v(i)));
+  }
+}
+
+Vec6 get_vec6(std::span<const std::uint8_t> in, std::size_t off) noexcept {
+  Vec6 v;
+  for (int i = 0; i < kTask; ++i) {
+    v(i) = std::bit_cast<double>(get_le<std::uint64_t>(in, off + 8U * static_cast<std::size_t>(i)));
+  }
+  return v;
+}
+
+}  // namespace
+
+const char* datagram_error_name(DatagramError e) noexcept {
+  switch (e) {
+    case DatagramError::None: return "none";
+    case DatagramError::WrongSize: return "wrong_size";
+    case DatagramError::BadMagic: return "bad_magic";
+    case DatagramError::BadVersion: return "bad_version";
+    case DatagramError::UnknownFlags: return "unknown_flags";
+    case DatagramError::BadCrc: return "bad_crc";
+    case DatagramError::NonFinite: return "non_finite";
+  }
+  return "unknown";
+}
+
+std::uint32_t crc32(std::span<const std::uint8_t> data) noexcept {
+  std::uint32_t c = 0xFFFFFFFFU;
+  for (const std::uint8_t b : data) c = kCrcTable[(c ^ b) & 0xFFU] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFU;
+}
+
+void encode_datagram(const RefDatagram& d, std::span<std::uint8_t, kRefDatagramSize> out) noexcept {
+  for (std::size_t i = 0; i < kMagic.size(); ++i) out[kRefOffMagic + i] = kMagic[i];
+  put_le<std::uint16_t>(out, kRefOffVersion, kRefVersion);
+  put_le<std::uint16_t>(out, kRefOffFlags, d.flags);
+  put_le<std::uint32_t>(out, kRefOffSequence, d.sequence);
+  put_le<std::uint64_t>(out, kRefOffTimestamp, d.sender_time_ns);
+  put_vec6(out, kRefOffRd, d.r_d);
+  put_vec6(out, kRefOffRdDot, d.rd_dot);
+  put_le<std::uint32_t>(out, kRefOffCrc, crc32(std::span<const std::uint8_t>(out.data(), kRefOffCrc)));
+}
+
+DatagramError decode_datagram(std::span<const std::uint8_t> bytes, RefDatagram& out) noexcept {
+  if (bytes.size() != kRefDatagramSize) return DatagramError::WrongSize;
+  for (std::size_t i = 0; i < kMagic.size(); ++i) {
+    if (bytes[kRefOffMagic + i] != kMagic[i]) return DatagramError::BadMagic;
+  }
+  // Version before CRC: a later version may define its check differently, and
+  // should then be reported as a version mismatch rather than as corruption.
+  if (get_le<std::uint16_t>(bytes, kRefOffVersion) != kRefVersion) return DatagramError::BadVersion;
+  const auto flags = get_le<std::uint16_t>(bytes, kRefOffFlags);
+  if ((flags & static_cast<std::uint16_t>(~kRefKnownFlags)) != 0U) return DatagramError::UnknownFlags;
+  if (get_le<std::uint32_t>(bytes, kRefOffCrc) != crc32(bytes.first(kRefOffCrc))) return DatagramError::BadCrc;
+  const Vec6 r = get_vec6(bytes, kRefOffRd);
+  const Vec6 rd = get_vec6(bytes, kRefOffRdDot);
+  for (int i = 0; i < kTask; ++i) {
+    if (!std::isfinite(r(i)) || !std::isfinite(rd(i))) return DatagramError::NonFinite;
+  }
+  out.flags = flags;
+  out.sequence = get_le<std::uint32_t>(bytes, kRefOffSequence);
+  out.sender_time_ns = get_le<std::uint64_t>(bytes, kRefOffTimestamp);
+  out.r_d = r;
+  out.rd_dot = rd;
+  return DatagramError::None;
+}
+
+}  // namespace cms::core

@@ -1,0 +1,148 @@
+// Log rows and summary figures from the loop's records, on the writer thread:
+// all formatting, file I/O and allocation of a real-time run happen here.
+#include "rt/log_drain.hpp"
+
+#include "rt/realtime.hpp"
+#include "text_cat.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace cms::app {
+namespace {
+
+//! A ring of 8192 records is ~98 s of cycles: polling every few ms is plenty
+//! and keeps the writer's share of the CPU negligible.
+constexpr std::chrono::milliseconds kPollPeriod{4};
+
+constexpr double kUsPerNs = 1e-3;
+
+void add_field(std::string& s, const char* fmt, double x) {
+  char buf[40];
+  const int n = std::snprintf(buf, sizeof buf, fmt, x);
+  s.append(buf, static_cast<std::size_t>(std::max(n, 0)));
+  s += ',';
+}
+
+void add_count(std::string& s, unsigned long x) {
+  char buf[24];
+  const int n = std::snprintf(buf, sizeof buf, "%lu", x);
+  s.append(buf, static_cast<std::size_t>(std::max(n, 0)));
+  s += ',';
+}
+
+core::IkOutput ik_output(const CycleRecord& r) {
+  core::IkOutput o;
+  o.u_rad_s = to_vec(r.u_rad_s);
+  core::IkDiagnostics& d = o.diag;
+  d.r = to_vec(r.r);
+  d.r_d = to_vec(r.r_d);
+  d.sigma_P = r.sigma_P;
+  d.sigma_S = r.sigma_S;
+  d.sigma_T = r.sigma_T;
+  d.scale = r.scale;
+  d.scale_case = r.scale_case;
+  d.locked = r.locked;
+  d.lock_passes = r.lock_passes;
+  d.status = r.status;
+  return o;
+}
+
+}  // namespace
+
+std::vector<std::string> rt_log_columns() {
+  std::vector<std::string> c;
+  for (int i = 1; i <= core::kJoints; ++i) c.push_back(cat("target", std::to_string(i), "_rad"));
+  for (const char* n : {"wake_latency_us", "compute_us", "overrun", "skipped_periods", "drive_fault", "meas_valid_mask",
+                        "ref_state", "stop_phase"}) {
+    c.emplace_back(n);
+  }
+  return c;
+}
+
+ComputeStats sample_stats(std::vector<double> values) {
+  ComputeStats s;
+  if (values.empty()) return s;
+  std::sort(values.begin(), values.end());
+  const auto rank = [&values](double p) {
+    const double r = std::ceil(p * static_cast<double>(values.size()));
+    return values[static_cast<std::size_t>(std::clamp(r, 1.0, static_cast<double>(values.size()))) - 1];
+  };
+  s.median_us = rank(0.5);
+  s.p99_us = rank(0.99);
+  s.max_us = values.back();
+  return s;
+}
+
+LogDrain::LogDrain(const core::RobotModel& robot, double Ts_s, std::size_t expected_cycles, RunLogWriter* log)
+    : acc_(robot, Ts_s, expected_cycles), log_(log) {
+  wake_us_.reserve(expected_cycles);
+}
+
+void LogDrain::consume(const CycleRecord& r) {
+  const core::IkOutput o = ik_output(r);
+  const double wake_us = static_cast<double>(r.wake_latency_ns) * kUsPerNs;
+  const double compute_us = static_cast<double>(r.compute_ns) * kUsPerNs;
+  if (log_ != nullptr) {
+    extra_.clear();
+    for (const double t : r.target_rad) add_field(extra_, "%.17g", t);
+    add_field(extra_, "%.3f", wake_us);
+    add_field(extra_, "%.3f", compute_us);
+    add_count(extra_, r.skipped_periods > 0 ? 1UL : 0UL);
+    add_count(extra_, r.skipped_periods);
+    add_count(extra_, static_cast<unsigned long>(r.drive_fault));
+    add_count(extra_, r.meas_valid);
+    add_count(extra_, static_cast<unsigned long>(r.ref_state));
+    add_count(extra_, static_cast<unsigned long>(r.phase));
+    extra_.pop_back();
+    log_->write(LogRow{r.t_s, to_vec(r.q_meas_rad), o.u_rad_s, o.diag}, extra_);
+  }
+  // The constraints are checked on what the drive was sent: the targets.
+  acc_.add(r.t_s, to_vec(r.u_prev_rad_s), o, to_vec(r.target_rad), compute_us);
+  wake_us_.push_back(wake_us);
+  ++records_;
+}
+
+std::size_t LogDrain::drain(LogRing& ring) {
+  std::size_t n = 0;
+  CycleRecord rec;
+  while (ring.try_pop(rec)) {
+    consume(rec);
+    ++n;
+  }
+  return n;
+}
+
+LogWriterThread::LogWriterThread(LogRing& ring, LogDrain& drain, int loop_cpu)
+    : ring_(ring), drain_(drain), loop_cpu_(loop_cpu) {}
+
+LogWriterThread::~LogWriterThread() {
+  if (thread_.joinable()) stop_and_join();
+}
+
+void LogWriterThread::start() { thread_ = std::thread([this] { body(); }); }
+
+void LogWriterThread::stop_and_join() {
+  stop_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+}
+
+void LogWriterThread::body() {
+  // Created by the loop's thread, it may have inherited SCHED_FIFO and the pinning.
+  demote_current_thread(loop_cpu_);
+  for (;;) {
+    // Read the flag before draining: a record pushed before the stop was requested
+    // is then always seen by the final drain.
+    const bool stopping = stop_.load(std::memory_order_acquire);
+    const std::size_t n = drain_.drain(ring_);
+    if (stopping) {
+      drain_.drain(ring_);
+      return;
+    }
+    if (n == 0) std::this_thread::sleep_for(kPollPeriod);
+  }
+}
+
+}  // namespace cms::app

@@ -1,0 +1,133 @@
+// The cyclic real-time loop: absolute deadlines every Ts, per cycle read ->
+// reference -> IK -> write -> log record; overruns skip periods; safe stop to rest.
+#pragma once
+
+#include "app_config.hpp"
+#include "rt/cycle_record.hpp"
+#include "rt/cycle_reference.hpp"
+#include "rt/loop_clock.hpp"
+
+#include "cms/core/ik_step.hpp"
+#include "cms/hal/drive.hpp"
+
+#include <atomic>
+#include <cstdint>
+
+namespace cms::app {
+
+//! How long the IK's own stop may take before the joint brake takes over. A
+//! settling IK stop needs the longest braking time qd_max/qdd_max (2.3 s for the
+//! paper's A4) plus a few CLIK time constants 1/K; beyond that it is not settling.
+inline constexpr double kIkStopBudget_s = 3.0;
+//! The stop is complete after this many consecutive cycles below the stop speed:
+//! one such cycle may be a zero crossing of a command still swinging, and the
+//! arm itself follows the command only after the plant delay (a few periods).
+inline constexpr int kRestCycles = 5;
+
+enum class ExitReason : std::uint8_t {
+  Completed = 0,     //!< the run's duration is over (brought to rest first)
+  Signal = 1,        //!< SIGINT/SIGTERM (brought to rest first)
+  Overruns = 2,      //!< too many consecutive overruns (brought to rest first)
+  StreamTimeout = 3, //!< the reference stream stopped (brought to rest first)
+  StartTimeout = 4,  //!< the reference stream never started
+  DriveFault = 5,    //!< the drive refused: no further writes
+  NoStartPosition = 6, //!< the first read did not measure every joint: nothing was sent
+};
+
+//! Short stable name ("completed", "signal", ...).
+const char* to_string(ExitReason r) noexcept;
+
+struct LoopCounters {
+  std::uint64_t cycles = 0;                    //!< cycles executed (= records produced)
+  std::uint64_t overruns = 0;                  //!< cycles whose work ran past the next deadline
+  std::uint64_t skipped_periods = 0;           //!< periods given up because of them
+  std::uint64_t max_consecutive_overruns = 0;
+  std::uint64_t dropped_records = 0;           //!< log records lost because the ring was full
+  std::uint64_t meas_invalid_cycles = 0;       //!< cycles with at least one joint unmeasured
+  std::uint64_t stop_cycles = 0;               //!< cycles of the safe stop (both phases)
+  std::uint64_t brake_cycles = 0;              //!< ... of which the joint-space brake
+};
+
+struct LoopOutcome {
+  ExitReason reason = ExitReason::Completed;
+  int signal = 0;                 //!< the signal number for ExitReason::Signal
+  bool stopped_at_rest = false;   //!< the safe stop reached every |u| < stop speed (kRestCycles in a row)
+  bool stop_timed_out = false;    //!< ... or gave up after stop_timeout_s and disabled anyway
+  bool braked = false;            //!< the IK's stop did not settle and the joint brake took over
+  bool drive_disabled = false;
+  std::uint64_t last_cycle = 0;   //!< nominal index of the last cycle executed
+  StreamState final_stream_state = StreamState::Streaming;
+  LoopCounters counters;
+  hal::DriveFaultInfo fault;      //!< the drive's latched fault (code None when healthy)
+  hal::DriveStats drive_stats;
+};
+
+//! Everything the loop needs, wired once before it starts.
+struct LoopWiring {
+  const core::ControllerConfig* controller = nullptr;
+  LoopSettings settings;
+  std::uint64_t run_cycles = 0;  //!< cycles 0..run_cycles-1 follow the reference; 0 = until stopped
+  hal::Drive* drive = nullptr;
+  CycleReference* reference = nullptr;
+  LoopClock* clock = nullptr;
+  LogRing* ring = nullptr;
+  const std::atomic<int>* stop_signal = nullptr;  //!< nonzero: the signal that asks for a stop
+};
+
+//! run() is start(), step() until false, finish(). Every call is noexcept and
+//! allocation-free; state lives in the object, built before the first cycle.
+//! Nominal time: cycle k is due at deadline_0 + k Ts and logged as t_k = k Ts.
+//! After an overrun the loop skips to the next deadline still ahead: the skipped
+//! indices are never executed (no record, a gap in t_s), the record of the late
+//! cycle carries overrun = 1 and how many periods were skipped, and the next
+//! executed cycle samples the reference at its own t_k (no catching up).
+//! Safe stop: first the IK itself with the reference frozen at the last r_d used
+//! and rd_dot = 0. If that has not brought every |u| below the stop speed within
+//! kIkStopBudget_s (a reference out of reach, or an oscillation with the plant
+//! delay, can keep the IK moving), every joint brakes at qdd_max instead, which
+//! from any command the IK produced ends inside the limits (the stop law's caps
+//! leave room for full braking). Then the drive is disabled.
+class RtLoop {
+ public:
+  explicit RtLoop(const LoopWiring& w) noexcept;
+
+  //! Enables the drive and sets the first deadline (now). False if the drive refused.
+  bool start() noexcept;
+  //! One cycle: sleep to the deadline, then the cycle's work and bookkeeping.
+  //! False once the run is over (then call finish()).
+  bool step() noexcept;
+  //! Disables the drive (if still enabled) and reports.
+  LoopOutcome finish() noexcept;
+  LoopOutcome run() noexcept;
+
+  const LoopCounters& counters() const noexcept { return out_.counters; }
+  LoopPhase phase() const noexcept { return phase_; }
+
+ private:
+  void begin_stop(ExitReason why) noexcept;
+  void end_run(ExitReason why) noexcept;
+  //! The cycle's work from the read to the written target; fills `rec`.
+  void work(CycleRecord& rec) noexcept;
+  void push(const CycleRecord& rec) noexcept;
+  void advance_deadline(CycleRecord& rec, std::int64_t now_ns) noexcept;
+
+  LoopWiring w_;
+  std::int64_t period_ns_ = 0;
+  std::uint64_t stop_cycle_limit_ = 0;
+  std::uint64_t ik_stop_cycle_limit_ = 0;
+  std::int64_t deadline_ns_ = 0;
+  std::uint64_t k_ = 0;
+  std::uint64_t consecutive_overruns_ = 0;
+  int rest_streak_ = 0;  //!< consecutive stop cycles with every |u| below the stop speed
+  LoopPhase phase_ = LoopPhase::Running;
+  bool done_ = false;
+  bool have_target_ = false;
+  core::Vec6 target_ = core::Vec6::Zero();
+  core::Vec6 u_prev_ = core::Vec6::Zero();
+  core::Vec6 frozen_r_d_ = core::Vec6::Zero();
+  bool have_frozen_ = false;
+  core::IkState ik_state_;
+  LoopOutcome out_;
+};
+
+}  // namespace cms::app

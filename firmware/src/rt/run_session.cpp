@@ -1,0 +1,200 @@
+// The wiring of a real-time run. Order matters: everything that can be wrong is
+// checked first, real-time setup comes before any allocation the loop uses (so
+// mlockall covers it), and every object the loop touches exists before it starts.
+#include "rt/run_session.hpp"
+
+#include "config_file.hpp"
+
+#include "exit_codes.hpp"
+#include "rt/log_drain.hpp"
+#include "rt/reference_factory.hpp"
+#include "rt/stop_signal.hpp"
+#include "simulate.hpp"
+#include "text_cat.hpp"
+
+#include "cms/hal/sim_drive.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+
+namespace cms::app {
+namespace {
+
+//! Summary rows reserved when the run has no set length (grows on the writer thread beyond).
+constexpr std::size_t kOpenEndedReserve = 1U << 16;
+
+RunResult usage(std::string message) {
+  RunResult r;
+  r.command = CommandResult{kExitUsage, cat("cms-ik run: ", message), std::nullopt};
+  return r;
+}
+
+//! Can `path` be written? Appends nothing, and removes the file again if it was new.
+Outcome<Done> probe_writable(const std::string& path, const char* what) {
+  const bool existed = std::filesystem::exists(path);
+  std::FILE* f = std::fopen(path.c_str(), "ab");
+  if (f == nullptr) {
+    return fail(cat(path, ": cannot create the ", what, " file (", std::strerror(errno), "), expected a writable path"));
+  }
+  std::fclose(f);
+  if (!existed) std::remove(path.c_str());
+  return Done{};
+}
+
+//! The file (or the built-in) with the command line on top, validated as a whole.
+Outcome<AppConfig> config_from(const RunOptions& o) {
+  Outcome<AppConfig> loaded = effective_config(o.config_file);
+  if (!loaded) return loaded;
+  AppConfig cfg = loaded.value();
+  if (!o.compensation) cfg.controller.ik.compensate_locked = false;
+  if (o.delay_s) cfg.sim_drive.delay_s = *o.delay_s;
+  if (o.priority) cfg.loop.rt_priority = *o.priority;
+  if (o.cpu) cfg.loop.cpu = *o.cpu;
+  if (o.max_overruns) cfg.loop.max_consecutive_overruns = *o.max_overruns;
+  Outcome<Done> ok = validate(cfg);
+  if (!ok) return fail(ok.error());
+  return cfg;
+}
+
+std::string outcome_message(const LoopOutcome& out, const std::string& reason) {
+  switch (out.reason) {
+    case ExitReason::Completed:
+    case ExitReason::Signal:
+      return out.stop_timed_out ? cat("cms-ik run: ", reason) : std::string();
+    case ExitReason::DriveFault:
+      return cat("cms-ik run: drive fault, no further targets sent, drive disabled: ", hal::to_string(out.fault.code),
+                 ": ", out.fault.reason.data());
+    default:
+      return cat("cms-ik run: stopped: ", reason);
+  }
+}
+
+}  // namespace
+
+RunResult run_session(const RunOptions& o, std::FILE* warn) {
+  if (!o.drive || *o.drive != "sim") return usage("--drive sim is required (the only drive available)");
+  Outcome<AppConfig> configured = config_from(o);
+  if (!configured) return usage(configured.error());
+  const AppConfig cfg = configured.value();
+  const core::ControllerConfig& ctl = cfg.controller;
+  if (cfg.loop.log_ring_capacity != kLogRingCapacity) {
+    return usage(cat("log_ring_capacity ", std::to_string(cfg.loop.log_ring_capacity), " is not the built-in ",
+                     std::to_string(kLogRingCapacity)));
+  }
+
+  Outcome<RunReference> built = make_run_reference(o, cfg);
+  if (!built) return usage(built.error());
+  RunReference& ref = built.value();
+  const std::optional<double> duration = o.duration_s ? o.duration_s : ref.default_duration_s;
+  if (duration && !(*duration > 0.0 && *duration <= kMaxDuration_s)) {
+    return usage(cat("the duration must be > 0 s and <= ", std::to_string(static_cast<long>(kMaxDuration_s)), " s"));
+  }
+  const std::uint64_t run_cycles = duration ? cycle_count(*duration, ctl.ik.Ts_s) : 0;
+
+  hal::SimDriveConfig dc = hal::sim_drive_config(ctl, ref.q_start_rad);
+  dc.delay_s = cfg.sim_drive.delay_s;
+  dc.quantum_rad = cfg.sim_drive.quantum_rad;
+  char why[hal::kFaultReasonSize];
+  if (!hal::SimDrive::validate(dc, why, sizeof why)) return usage(cat("--delay/sim drive: ", why));
+
+  if (o.log_file == o.summary_file) {
+    return usage(cat("--log and --summary name the same file '", o.log_file, "', expected two different files"));
+  }
+  for (const auto& [path, what] : {std::pair{&o.log_file, "log"}, std::pair{&o.summary_file, "summary"}}) {
+    if (Outcome<Done> ok = probe_writable(*path, what); !ok) return usage(ok.error());
+  }
+
+  const bool realtime = o.realtime || o.realtime_required;
+  RealtimeReport rt_report;
+  if (realtime) {
+    rt_report = apply_realtime(RealtimeRequest{o.realtime_required, cfg.loop.rt_priority, cfg.loop.cpu});
+    if (o.realtime_required && !rt_report.all_ok()) {
+      RunResult r;
+      r.command = CommandResult{kExitRealtimeSetup,
+                                cat("cms-ik run: --realtime-required: step ", rt_report.first_failure(),
+                                    "; nothing was moved"),
+                                std::nullopt};
+      return r;
+    }
+    for (const RealtimeStep& s : rt_report.steps) {
+      if (!s.ok) {
+        std::fprintf(warn, "cms-ik run: warning: --realtime: step %s failed: %s; continuing without it\n",
+                     s.name.c_str(), s.error.c_str());
+      }
+    }
+  }
+
+  // Everything the loop touches, built now (after mlockall, so it is locked too).
+  auto ring = std::make_unique<LogRing>();
+  auto drive = std::make_unique<hal::SimDrive>(dc);
+  PosixClock clock;
+  RunLogWriter log;
+  if (Outcome<Done> opened = log.open(o.log_file, rt_log_columns()); !opened) return usage(opened.error());
+  const auto stop_reserve = static_cast<std::uint64_t>(std::ceil(cfg.loop.stop_timeout_s / ctl.ik.Ts_s));
+  const std::size_t expected = run_cycles > 0 ? static_cast<std::size_t>(run_cycles + stop_reserve) : kOpenEndedReserve;
+  LogDrain drain(ctl.robot, ctl.ik.Ts_s, expected, &log);
+  LogWriterThread writer(*ring, drain, realtime ? cfg.loop.cpu : -1);
+  StopSignalScope signals;
+  LoopWiring wiring;
+  wiring.controller = &ctl;
+  wiring.settings = cfg.loop;
+  wiring.run_cycles = run_cycles;
+  wiring.drive = drive.get();
+  wiring.reference = ref.cycle.get();
+  wiring.clock = &clock;
+  wiring.ring = ring.get();
+  wiring.stop_signal = &signals.flag();
+  RtLoop loop(wiring);
+
+  writer.start();
+  const LoopOutcome outcome = loop.run();
+  if (realtime) demote_current_thread(-1);  // the rest is bookkeeping, not control
+  writer.stop_and_join();
+
+  RunResult result;
+  RtReport& rep = result.rt.emplace();
+  rep.loop = outcome;
+  rep.wake_latency_us = drain.wake_latency_us();
+  rep.records_logged = drain.records();
+  rep.realtime_requested = realtime;
+  rep.realtime_required = o.realtime_required;
+  rep.realtime = rt_report;
+  rep.max_consecutive_overruns = cfg.loop.max_consecutive_overruns;
+  rep.drive_delay_s = dc.delay_s;
+  rep.drive_quantum_rad = dc.quantum_rad;
+  rep.reference_kind = ref.kind;
+  ref.cycle->counters(rep.reference_counters);
+
+  RunInfo info;
+  info.tool = "cms-ik run";
+  info.compute_what = "cycle (read to write)";
+  info.scenario = ref.scenario;
+  info.reference_file = ref.reference_file;
+  info.compensation = ctl.ik.compensate_locked;
+  info.scaling = ctl.ik.scaling;
+  info.Ts_s = ctl.ik.Ts_s;
+  info.q_start_rad = ref.q_start_rad;
+  info.log_file = o.log_file;
+  info.summary_file = o.summary_file;
+  RunSummary summary{info, drain.figures(), rt_summary_fields(rep)};
+  summary.figures.exit_reason = exit_reason_text(outcome, cfg.loop.max_consecutive_overruns);
+
+  CommandResult& cmd = result.command;
+  cmd.exit_code = exit_code_for(outcome);
+  cmd.error = outcome_message(outcome, summary.figures.exit_reason);
+  if (Outcome<Done> closed = log.close(); !closed) {
+    if (cmd.exit_code == kExitOk) cmd.exit_code = kExitRunFailed;
+    cmd.error = cat("cms-ik run: ", closed.error());
+  }
+  if (Outcome<Done> written = write_summary_json(summary, o.summary_file); !written) {
+    if (cmd.exit_code == kExitOk) cmd.exit_code = kExitRunFailed;
+    if (cmd.error.empty()) cmd.error = cat("cms-ik run: ", written.error());
+  }
+  cmd.summary = std::move(summary);
+  return result;
+}
+
+}  // namespace cms::app

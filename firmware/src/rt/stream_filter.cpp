@@ -1,0 +1,138 @@
+// The live-stream receiver rules (reference-stream.md), free of sockets and clocks
+// so that every rule can be tested cycle by cycle and reused by any transport.
+#include "rt/stream_filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+
+namespace cms::app {
+
+const char* feed_verdict_name(FeedVerdict v) noexcept {
+  switch (v) {
+    case FeedVerdict::Accepted: return "accepted";
+    case FeedVerdict::WrongSize: return "wrong_size";
+    case FeedVerdict::BadMagic: return "bad_magic";
+    case FeedVerdict::BadVersion: return "bad_version";
+    case FeedVerdict::UnknownFlags: return "unknown_flags";
+    case FeedVerdict::BadCrc: return "bad_crc";
+    case FeedVerdict::NonFinite: return "non_finite";
+    case FeedVerdict::StaleSequence: return "stale_sequence";
+    case FeedVerdict::PeerNotAllowed: return "peer_not_allowed";
+    case FeedVerdict::AfterEnd: return "after_end";
+  }
+  return "unknown";
+}
+
+std::array<NamedCount, kStreamCounterCount> named_counts(const StreamCounters& c) noexcept {
+  return {{{"accepted", c.accepted},
+           {"wrong_size", c.wrong_size},
+           {"bad_magic", c.bad_magic},
+           {"bad_version", c.bad_version},
+           {"unknown_flags", c.unknown_flags},
+           {"bad_crc", c.bad_crc},
+           {"non_finite", c.non_finite},
+           {"stale_sequence", c.stale_sequence},
+           {"peer_not_allowed", c.peer_not_allowed},
+           {"after_end", c.after_end},
+           {"held_cycles", c.held_cycles},
+           {"recv_errors", c.recv_errors},
+           {"drain_limited_cycles", c.drain_limited_cycles}}};
+}
+
+StreamFilter::StreamFilter(const StreamSettings& s) noexcept
+    // A hold threshold below one cycle would hold on every cycle that took a
+    // sample; the config loader rejects it, this only keeps the filter sane.
+    : hold_after_(std::max(1, s.hold_after_missed_cycles)),
+      stream_timeout_s_(s.stream_timeout_s),
+      start_timeout_s_(s.start_timeout_s) {}
+
+FeedVerdict StreamFilter::feed(const std::uint8_t* data, std::size_t len, bool peer_ok, double arrival_s) noexcept {
+  if (final_state()) {
+    ++counters_.after_end;
+    return FeedVerdict::AfterEnd;
+  }
+  // The peer first: nothing from a stranger is even parsed.
+  if (!peer_ok) {
+    ++counters_.peer_not_allowed;
+    return FeedVerdict::PeerNotAllowed;
+  }
+  core::RefDatagram d;
+  const core::DatagramError e =
+      data == nullptr ? core::DatagramError::WrongSize : core::decode_datagram(std::span(data, len), d);
+  switch (e) {
+    case core::DatagramError::None: break;
+    case core::DatagramError::WrongSize: ++counters_.wrong_size; return FeedVerdict::WrongSize;
+    case core::DatagramError::BadMagic: ++counters_.bad_magic; return FeedVerdict::BadMagic;
+    case core::DatagramError::BadVersion: ++counters_.bad_version; return FeedVerdict::BadVersion;
+    case core::DatagramError::UnknownFlags: ++counters_.unknown_flags; return FeedVerdict::UnknownFlags;
+    case core::DatagramError::BadCrc: ++counters_.bad_crc; return FeedVerdict::BadCrc;
+    case core::DatagramError::NonFinite: ++counters_.non_finite; return FeedVerdict::NonFinite;
+  }
+  if (have_sample_ && !core::seq_newer(d.sequence, last_.sequence)) {
+    ++counters_.stale_sequence;
+    return FeedVerdict::StaleSequence;
+  }
+  if (!d.velocity_valid()) {
+    if (!have_sample_) {
+      d.rd_dot.setZero();  // one point has no slope
+    } else {
+      const double dt = arrival_s - last_arrival_s_;
+      if (std::isfinite(dt) && dt >= kMinDifferenceInterval_s) {
+        d.rd_dot = (d.r_d - last_.r_d) / dt;
+      } else if (std::isfinite(dt) && dt >= 0.0) {
+        d.rd_dot = last_.rd_dot;
+      } else {
+        d.rd_dot.setZero();  // the arrival clock went backwards: no usable slope
+      }
+    }
+  }
+  last_ = d;
+  last_arrival_s_ = arrival_s;
+  have_sample_ = true;
+  fresh_ = true;
+  ++counters_.accepted;
+  return FeedVerdict::Accepted;
+}
+
+RefSample StreamFilter::cycle(std::uint64_t /*k*/, double t_s) noexcept {
+  if (!have_t0_) {
+    have_t0_ = true;
+    t0_s_ = t_s;
+  }
+  RefSample out;
+  if (!final_state()) {
+    if (fresh_) {
+      fresh_ = false;
+      missed_ = 0;
+      t_last_take_s_ = t_s;
+      state_ = StreamState::Streaming;
+    } else if (have_sample_) {
+      ++missed_;
+      if (t_s - t_last_take_s_ >= stream_timeout_s_) {
+        state_ = StreamState::TimedOut;
+      } else if (missed_ >= static_cast<std::uint64_t>(hold_after_)) {
+        state_ = StreamState::Holding;
+        ++counters_.held_cycles;
+      }
+      // else: a short gap (jitter) keeps the newest sample, rate included.
+    } else if (t_s - t0_s_ >= start_timeout_s_) {
+      state_ = StreamState::StartTimedOut;
+    }
+  }
+  switch (state_) {
+    case StreamState::Waiting:
+    case StreamState::StartTimedOut:
+      break;  // valid = false: the IK keeps the robot where it is
+    case StreamState::Streaming:
+      out = RefSample{last_.r_d, last_.rd_dot, true};
+      break;
+    case StreamState::Holding:
+    case StreamState::TimedOut:
+      out = RefSample{last_.r_d, core::Vec6::Zero(), true};
+      break;
+  }
+  return out;
+}
+
+}  // namespace cms::app

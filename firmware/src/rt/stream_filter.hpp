@@ -1,0 +1,117 @@
+// The receiver rules of the live reference stream as a socket-free state machine:
+// validation and per-reason counting of datagrams, newest-sample choice, hold and timeouts.
+#pragma once
+
+#include "app_config.hpp"
+#include "rt/cycle_reference.hpp"
+
+#include "cms/core/reference_datagram.hpp"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace cms::app {
+
+//! What happened to one offered datagram.
+enum class FeedVerdict : std::uint8_t {
+  Accepted = 0,
+  WrongSize,
+  BadMagic,
+  BadVersion,
+  UnknownFlags,
+  BadCrc,
+  NonFinite,
+  StaleSequence,   //!< sequence not newer than the last accepted one (RFC 1982)
+  PeerNotAllowed,
+  AfterEnd,        //!< arrived after TimedOut/StartTimedOut: the run is over, the sample is ignored
+};
+
+const char* feed_verdict_name(FeedVerdict v) noexcept;
+
+//! Counts over the whole run; the names are those of the run summary.
+struct StreamCounters {
+  std::uint64_t accepted = 0;
+  std::uint64_t wrong_size = 0;
+  std::uint64_t bad_magic = 0;
+  std::uint64_t bad_version = 0;
+  std::uint64_t unknown_flags = 0;
+  std::uint64_t bad_crc = 0;
+  std::uint64_t non_finite = 0;
+  std::uint64_t stale_sequence = 0;
+  std::uint64_t peer_not_allowed = 0;
+  std::uint64_t after_end = 0;
+  std::uint64_t held_cycles = 0;       //!< cycles spent in StreamState::Holding
+  std::uint64_t recv_errors = 0;       //!< socket errors other than "nothing pending" (UdpReference)
+  std::uint64_t drain_limited_cycles = 0;  //!< cycles that left datagrams queued for the next one
+
+  //! Datagrams that were dropped for any reason (after_end excluded: not a fault of the packet).
+  std::uint64_t dropped() const noexcept {
+    return wrong_size + bad_magic + bad_version + unknown_flags + bad_crc + non_finite + stale_sequence +
+           peer_not_allowed;
+  }
+};
+
+struct NamedCount {
+  const char* name;
+  std::uint64_t value;
+};
+inline constexpr std::size_t kStreamCounterCount = 13;
+//! Every counter with its summary name, in a fixed order, for the summary writer.
+std::array<NamedCount, kStreamCounterCount> named_counts(const StreamCounters& c) noexcept;
+
+//! Rules of reference-stream.md, per cycle k (after any number of feed() calls):
+//! - Waiting until the first accepted sample (valid = false: the IK holds the
+//!   robot where it is); StartTimedOut once t_s - t_0 >= start_timeout_s.
+//! - Streaming while a sample was accepted within the last
+//!   hold_after_missed_cycles - 1 cycles: the newest accepted sample.
+//! - Holding from the hold_after_missed_cycles-th cycle without one: r_d of the
+//!   newest sample, rd_dot = 0.
+//! - TimedOut once t_s - (t of the cycle that took the newest sample) >= stream_timeout_s.
+//! TimedOut and StartTimedOut are final. Time is the loop's nominal t_s, so the
+//! outcome does not depend on when the loop thread happens to run.
+class StreamFilter {
+ public:
+  explicit StreamFilter(const StreamSettings& s) noexcept;
+
+  //! One datagram as received. arrival_s is its arrival time on any clock that is
+  //! monotonic over the run; only differences are used (rd_dot of samples without
+  //! the velocity flag). Never allocates; any bytes are safe.
+  FeedVerdict feed(const std::uint8_t* data, std::size_t len, bool peer_ok, double arrival_s) noexcept;
+
+  //! Closes cycle k: the reference the IK uses for it, and the state after it.
+  RefSample cycle(std::uint64_t k, double t_s) noexcept;
+
+  StreamState state() const noexcept { return state_; }
+  const StreamCounters& counters() const noexcept { return counters_; }
+  StreamCounters& counters() noexcept { return counters_; }
+  //! Sequence and sender time of the newest accepted sample (for the log); 0 before the first.
+  std::uint32_t last_sequence() const noexcept { return last_.sequence; }
+  std::uint64_t last_sender_time_ns() const noexcept { return last_.sender_time_ns; }
+
+  //! Two accepted samples without velocity closer than this are a burst out of a
+  //! queue, not a measure of the trajectory's rate: the previous rate is kept.
+  static constexpr double kMinDifferenceInterval_s = 1.0e-3;
+
+ private:
+  bool final_state() const noexcept {
+    return state_ == StreamState::TimedOut || state_ == StreamState::StartTimedOut;
+  }
+
+  int hold_after_;
+  double stream_timeout_s_;
+  double start_timeout_s_;
+
+  StreamState state_ = StreamState::Waiting;
+  StreamCounters counters_;
+  core::RefDatagram last_;   //!< newest accepted sample; rd_dot filled in when the flag was clear
+  bool have_sample_ = false;
+  bool fresh_ = false;       //!< a sample was accepted since the last cycle()
+  double last_arrival_s_ = 0.0;
+  bool have_t0_ = false;
+  double t0_s_ = 0.0;
+  double t_last_take_s_ = 0.0;  //!< nominal time of the cycle that took the newest sample
+  std::uint64_t missed_ = 0;    //!< cycles since that one
+};
+
+}  // namespace cms::app

@@ -1,0 +1,310 @@
+// Options and help of `cms-ik run`. Every mistake is one line on stderr and exit
+// code 2, found before anything moves; the numbers in the help come from the model.
+#include "run_command.hpp"
+
+#include "app_config.hpp"
+#include "exit_codes.hpp"
+#include "number_text.hpp"
+#include "rt/realtime.hpp"
+#include "rt/rt_loop.hpp"
+#include "rt/run_session.hpp"
+#include "rt/udp_endpoint.hpp"
+#include "scenarios.hpp"
+#include "simulate_command.hpp"
+#include "text_cat.hpp"
+
+#include "cms/hal/sim_drive.hpp"
+
+#include <charconv>
+#include <set>
+
+#include <sched.h>
+#include <unistd.h>
+
+namespace cms::app {
+namespace {
+
+struct OptionSpec {
+  std::string_view name;
+  std::string_view metavar;  //!< empty for flags
+};
+constexpr OptionSpec kOptions[] = {
+    {"--udp", "[ADDR:]PORT"},    {"--config", "FILE.json"},
+    {"--drive", "KIND"},         {"--scenario", "NAME"},   {"--reference", "FILE.csv"}, {"--duration", "S"},
+    {"--delay", "S"},            {"--log", "FILE.csv"},    {"--summary", "FILE.json"},  {"--realtime", ""},
+    {"--realtime-required", ""}, {"--priority", "N"},      {"--cpu", "N"},              {"--max-overruns", "N"},
+    {"--no-compensation", ""},   {"--quiet", ""},          {"--help", ""},
+};
+
+//! SCHED_FIFO 99 belongs to the kernel's own watchdog/migration threads.
+constexpr int kMaxPriority = 98;
+constexpr int kMaxOverrunsLimit = 1000000;
+
+const OptionSpec* find_option(std::string_view name) {
+  for (const OptionSpec& o : kOptions) {
+    if (o.name == name) return &o;
+  }
+  return nullptr;
+}
+
+Failure usage_error(const std::string& what) { return fail(cat("cms-ik run: ", what, " (see cms-ik run --help)")); }
+
+std::string fmt(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+Outcome<int> parse_int(std::string_view name, std::string_view text, int lo, int hi, const char* what) {
+  int v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || end != text.data() + text.size() || v < lo || v > hi) {
+    return usage_error(cat(name, " '", text, "' is not valid, expected ", what, " from ", std::to_string(lo), " to ",
+                           std::to_string(hi)));
+  }
+  return v;
+}
+
+Outcome<double> parse_seconds(std::string_view name, std::string_view text, double lo, bool lo_inclusive, double hi) {
+  double d = 0.0;
+  const bool ok = parse_double(text, d) == NumberParse::Ok && (lo_inclusive ? d >= lo : d > lo) && d <= hi;
+  if (!ok) {
+    return usage_error(cat(name, " '", text, "' is not valid, expected seconds ", lo_inclusive ? ">= " : "> ",
+                           fmt("%g", lo), " and <= ", fmt("%g", hi)));
+  }
+  return d;
+}
+
+std::string help_line(std::string_view name, const std::string& text) {
+  const OptionSpec* o = find_option(name);
+  std::string head = cat("  ", name);
+  if (o != nullptr && !o->metavar.empty()) head += cat(" ", o->metavar);
+  constexpr std::size_t kCol = 26;
+  head += head.size() < kCol ? std::string(kCol - head.size(), ' ') : cat("\n", std::string(kCol, ' '));
+  std::string out = head;
+  for (const char c : text) {
+    out += c;
+    if (c == '\n') out += std::string(kCol, ' ');
+  }
+  return cat(out, "\n");
+}
+
+//! The longest plant delay the simulated drive can hold.
+double max_delay_s() { return static_cast<double>(hal::kSimMaxDelayCycles) * core::paper_default().ik.Ts_s; }
+
+}  // namespace
+
+Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
+  RunOptions o;
+  std::set<std::string_view> seen;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view arg = args[i];
+    if (arg == "-h") {
+      o.help = true;
+      continue;
+    }
+    if (arg.substr(0, 2) != "--") {
+      return usage_error(cat("unexpected argument '", arg, "', expected an option starting with --"));
+    }
+    const std::size_t eq = arg.find('=');
+    const std::string_view name = arg.substr(0, eq);
+    const OptionSpec* spec = find_option(name);
+    if (spec == nullptr) return usage_error(cat("unknown option '", name, "'"));
+    if (!seen.insert(spec->name).second) return usage_error(cat(name, " given more than once"));
+    std::string_view value;
+    if (spec->metavar.empty()) {
+      if (eq != std::string_view::npos) return usage_error(cat(name, " takes no value"));
+    } else if (eq != std::string_view::npos) {
+      value = arg.substr(eq + 1);
+    } else if (i + 1 < args.size() && args[i + 1].substr(0, 2) != "--") {
+      value = args[++i];
+    } else {
+      return usage_error(cat(name, " needs a value, expected ", name, " ", spec->metavar));
+    }
+
+    if (name == "--drive") {
+      if (value == "can") {
+        return usage_error("--drive can is not available yet (the CAN CiA 402 drive comes later), expected --drive sim");
+      }
+      if (value != "sim") return usage_error(cat("--drive '", value, "' is not a drive, expected sim"));
+      o.drive = std::string(value);
+    } else if (name == "--config") {
+      if (value.empty()) return usage_error("--config needs a file name, expected --config FILE.json");
+      o.config_file = std::string(value);
+    } else if (name == "--scenario") {
+      if (find_scenario(value) == nullptr) {
+        return usage_error(cat("unknown scenario '", value, "', expected one of: ", scenario_names()));
+      }
+      o.scenario = std::string(value);
+    } else if (name == "--reference") {
+      if (value.empty()) return usage_error("--reference needs a file name, expected --reference FILE.csv");
+      o.reference = std::string(value);
+    } else if (name == "--udp") {
+      Outcome<StreamSettings> endpoint = parse_udp_endpoint(std::string(value), StreamSettings{});
+      if (!endpoint) return usage_error(endpoint.error());
+      o.udp = std::string(value);
+    } else if (name == "--duration") {
+      Outcome<double> d = parse_seconds(name, value, 0.0, false, kMaxDuration_s);
+      if (!d) return fail(d.error());
+      o.duration_s = d.value();
+    } else if (name == "--delay") {
+      Outcome<double> d = parse_seconds(name, value, 0.0, true, max_delay_s());
+      if (!d) return fail(d.error());
+      o.delay_s = d.value();
+    } else if (name == "--log") {
+      if (value.empty()) return usage_error("--log needs a file name, expected --log FILE.csv");
+      o.log_file = std::string(value);
+    } else if (name == "--summary") {
+      if (value.empty()) return usage_error("--summary needs a file name, expected --summary FILE.json");
+      o.summary_file = std::string(value);
+    } else if (name == "--realtime") {
+      o.realtime = true;
+    } else if (name == "--realtime-required") {
+      o.realtime_required = true;
+    } else if (name == "--priority") {
+      Outcome<int> p = parse_int(name, value, 1, kMaxPriority, "a SCHED_FIFO priority");
+      if (!p) return fail(p.error());
+      o.priority = p.value();
+    } else if (name == "--cpu") {
+      const long cpus = sysconf(_SC_NPROCESSORS_CONF);
+      const int last = static_cast<int>(std::min<long>(std::max<long>(cpus, 1), CPU_SETSIZE)) - 1;
+      Outcome<int> c = parse_int(name, value, 0, last, "a CPU number of this machine");
+      if (!c) return fail(c.error());
+      o.cpu = c.value();
+    } else if (name == "--max-overruns") {
+      Outcome<int> n = parse_int(name, value, 1, kMaxOverrunsLimit, "a count of consecutive missed deadlines");
+      if (!n) return fail(n.error());
+      o.max_overruns = n.value();
+    } else if (name == "--no-compensation") {
+      o.compensation = false;
+    } else if (name == "--quiet") {
+      o.quiet = true;
+    } else if (name == "--help") {
+      o.help = true;
+    }
+  }
+  if (o.help) return o;
+  if (!o.drive) return usage_error("--drive is required, expected --drive sim");
+  if (o.scenario && o.reference) {
+    return usage_error("--scenario and --reference are mutually exclusive, expected one of them");
+  }
+  if (o.udp && (o.scenario || o.reference)) {
+    return usage_error(cat("--udp and ", o.scenario ? "--scenario" : "--reference",
+                           " are mutually exclusive, expected one reference source"));
+  }
+  if ((o.priority || o.cpu) && !(o.realtime || o.realtime_required)) {
+    return usage_error(cat(o.priority ? "--priority" : "--cpu", " applies only with --realtime or --realtime-required"));
+  }
+  if (o.log_file == o.summary_file) {
+    return usage_error(cat("--log and --summary name the same file '", o.log_file, "', expected two different files"));
+  }
+  return o;
+}
+
+std::string run_help() {
+  const core::ControllerConfig cfg = core::paper_default();
+  const AppConfig app;
+  const LoopSettings& loop = app.loop;
+  const Scenario* def = find_scenario(kDefaultScenario);
+  std::string h;
+  h += "Usage: cms-ik run --drive sim [options]\n\n";
+  h += cat("Runs the IK in real time: one cycle every Ts = ", fmt("%g", cfg.ik.Ts_s * 1e3),
+           " ms on absolute deadlines (CLOCK_MONOTONIC), per cycle\n");
+  h += "read the drive -> sample the reference -> IK step -> write the next position target\n";
+  h += "(target(k+1) = target(k) + Ts*u(k)). A cycle that ends past the next deadline is an overrun:\n";
+  h += "the loop skips to the next deadline still ahead (no catching up; the skipped cycles have no\n";
+  h += "log row). At the end of the duration, on SIGINT/SIGTERM, or after too many consecutive overruns\n";
+  h += "the IK itself brings the arm to rest (reference frozen, rate 0, within the joint limits) until\n";
+  h += cat("every |u| < ", fmt("%g", loop.stop_speed_rad_s), " rad/s for ", std::to_string(kRestCycles),
+           " cycles in a row; if that has not happened within ", fmt("%g", kIkStopBudget_s), " s,\n");
+  h += "every joint brakes at its acceleration limit instead. ";
+  h += cat("Then the drive is disabled (after\n", fmt("%g", loop.stop_timeout_s),
+           " s in any case). Logging runs on a separate thread fed through a lock-free ring; the\n"
+           "cycle itself does no I/O and no allocation.\n\n");
+  h += "Drive:\n";
+  h += help_line("--drive",
+                 "required. sim: the in-process simulated robot (delayed, interpolated execution\n"
+                 "of the targets, refuses targets beyond the joint limits or qd_max).\n"
+                 "can (CiA 402 over CAN) is not available yet.");
+  h += help_line("--delay", cat("plant delay of the simulated drive in s, >= 0 and <= ", fmt("%g", max_delay_s()),
+                                "\n(default: ", fmt("%g", app.sim_drive.delay_s),
+                                " s, the paper's; 0 = the ideal integrator, as cms-ik simulate)"));
+  h += help_line("--config", "configuration file (the format of cms-ik config --dump; default: the\n"
+                             "built-in paper configuration). Command-line options override it");
+  h += "Reference (one of the three):\n";
+  h += help_line("--scenario", cat("built-in scenario (default: ", kDefaultScenario,
+                                   "); cms-ik simulate --list-scenarios names them"));
+  h += help_line("--reference", "recorded trajectory CSV, the format of cms-ik simulate --help");
+  h += help_line("--udp", cat("live stream of CMSR datagrams (shared/design/reference-stream.md) on\n"
+                              "ADDR:PORT, ADDR a numeric IPv4 address (default 127.0.0.1). The arm holds\n"
+                              "still until the first valid sample; r_d is held after ",
+                              std::to_string(app.stream.hold_after_missed_cycles), " cycles without one;\n"
+                              "after ", fmt("%g", app.stream.stream_timeout_s),
+                              " s without one the run stops at rest (exit 4), and without a first\n"
+                              "sample within ", fmt("%g", app.stream.start_timeout_s),
+                              " s it ends (exit 5). Runs until then unless --duration.\n"
+                              "Drops are counted per reason in the summary (reference_input)"));
+  h += "Run:\n";
+  h += help_line("--duration",
+                 cat("seconds of reference to follow before the final stop, > 0 and <= ", fmt("%g", kMaxDuration_s),
+                     "\n(default: the scenario's, ", fmt("%g", def->default_duration_s), " s for ", kDefaultScenario,
+                     "; with --reference: its last t_s + ", fmt("%g", kReferenceTail_s), " s)"));
+  h += help_line("--max-overruns", cat("consecutive overruns that stop the run (default: ",
+                                       std::to_string(loop.max_consecutive_overruns), ")"));
+  h += help_line("--no-compensation", "switch off the locked-joint compensation of eq. (10) (default: on)");
+  h += "Real time:\n";
+  h += help_line("--realtime",
+                 cat("mlockall(MCL_CURRENT|MCL_FUTURE), prefault ", std::to_string(kStackPrefaultBytes / 1024),
+                     " KiB of stack, SCHED_FIFO for the loop\n"
+                     "thread, optional CPU pinning. A step the system refuses is named in a\n"
+                     "warning and the run continues without it"));
+  h += help_line("--realtime-required", "like --realtime, but a refused step is fatal (exit 7, nothing moves)");
+  h += help_line("--priority", cat("SCHED_FIFO priority 1..", std::to_string(kMaxPriority),
+                                   " (default: ", std::to_string(loop.rt_priority), ")"));
+  h += help_line("--cpu", "pin the loop thread to this CPU (default: no pinning); the log writer\nthread moves off it");
+  h += "Output:\n";
+  h += help_line("--log",
+                 "per-cycle log (default: cms-ik-run-log.csv): the columns of\n"
+                 "shared/design/log-format.md and lock_passes, then target1_rad..target6_rad\n"
+                 "(the targets sent), wake_latency_us, compute_us (wake-up to target written),\n"
+                 "overrun (0/1), skipped_periods, drive_fault (0 = none), meas_valid_mask\n"
+                 "(bit i-1 = joint i measured; unmeasured joints are nan and the cycle brakes),\n"
+                 "ref_state (0 waiting, 1 streaming, 2 holding, 3 timed out, 4 never started),\n"
+                 "stop_phase (0 following, 1 the IK's safe stop, 2 joint brake: u is the brake,\n"
+                 "the other columns the IK's for that pose)");
+  h += help_line("--summary",
+                 "run summary (default: cms-ik-run-summary.json): the simulator's fields plus\n"
+                 "wake_latency_us, overruns, loop, safe_stop, drive, reference_input, realtime");
+  h += help_line("--quiet", "do not print the summary on stdout (errors and warnings still go to stderr)");
+  h += help_line("--help", "show this text and exit (also -h)");
+  h += "\nValues go after a space or '=' (--duration 5 or --duration=5).\n";
+  h += "Exit codes: 0 the run ended (duration or SIGINT/SIGTERM) with the arm at rest; 1 the safe stop\n";
+  h += "timed out, or the log/summary could not be written; 2 bad option, value or input file (one line\n";
+  h += "on stderr, nothing moved); 3 the drive faulted (no further targets, reason on stderr);\n";
+  h += "4 the --udp stream stopped (brought to rest first); 5 the --udp stream never started;\n";
+  h += "6 too many consecutive overruns (brought to rest first); 7 a --realtime-required step failed\n";
+  h += "(nothing moved).\n";
+  return h;
+}
+
+int run_run_cli(std::span<const std::string_view> args, std::FILE* out, std::FILE* err) {
+  Outcome<RunOptions> parsed = parse_run_options(args);
+  if (!parsed) {
+    std::fprintf(err, "%s\n", parsed.error().c_str());
+    return kExitUsage;
+  }
+  const RunOptions& o = parsed.value();
+  if (o.help) {
+    std::fputs(run_help().c_str(), out);
+    return kExitOk;
+  }
+  const RunResult r = run_session(o, err);
+  if (!r.command.error.empty()) std::fprintf(err, "%s\n", r.command.error.c_str());
+  if (r.command.summary && !o.quiet) {
+    print_summary(*r.command.summary, out);
+    if (r.rt) print_rt_summary(*r.rt, out);
+  }
+  return r.command.exit_code;
+}
+
+}  // namespace cms::app

@@ -1,0 +1,14 @@
+# Tests of the real-time loop of cms-ik run (label integration) and of its SPSC
+# log ring (label unit). FakeClock tests assert by counts; the executable tests run in real time (< 3 s each).
+find_package(Threads REQUIRED)
+cms_add_test(NAME test_spsc_ring LABEL unit SOURCES unit/test_spsc_ring.cpp LIBS Threads::Threads)
+cms_add_test(NAME test_rt_loop LABEL integration SOURCES integration/test_rt_loop.cpp LIBS cms_app)
+cms_add_test(NAME test_rt_equivalence LABEL integration SOURCES integration/test_rt_equivalence.cpp LIBS cms_app)
+# Its own executable: alloc_counter.cpp replaces the global allocator.
+cms_add_test(NAME test_rt_alloc LABEL integration SOURCES integration/test_rt_alloc.cpp support/alloc_counter.cpp
+             LIBS cms_app)
+# It starts the cms-ik executable (and signals it): like test_cli, host-only when cross-compiling.
+list(APPEND CMS_HOST_ONLY_TESTS test_rt_process)
+cms_add_test(NAME test_rt_process LABEL integration SOURCES integration/test_rt_process.cpp LIBS cms_app)
+add_dependencies(test_rt_process cms-ik)
+target_compile_definitions(test_rt_process PRIVATE CMS_IK_EXE="$<TARGET_FILE:cms-ik>")
