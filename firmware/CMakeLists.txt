@@ -24,7 +24,8 @@ add_library(cms_app STATIC
   src/rt/stream_filter.cpp
   src/rt/udp_reference.cpp
   src/rt/udp_endpoint.cpp
-  src/cli.cpp)
+  src/cli.cpp
+  src/option_scan.cpp)
 target_include_directories(cms_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(cms_app PUBLIC cms::core)
 # The real-time loop (cms-ik run): the drive it talks to, and its log writer thread.

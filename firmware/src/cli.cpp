@@ -2,6 +2,8 @@
 // so they cannot drift from it) and the dispatch to the simulate command.
 #include "cli.hpp"
 
+#include "option_scan.hpp"
+
 #include "config_command.hpp"
 #include "number_text.hpp"
 #include "run_command.hpp"
@@ -19,11 +21,6 @@
 namespace cms::app {
 namespace {
 
-//! Options of `simulate`; `metavar` empty for flags.
-struct OptionSpec {
-  std::string_view name;
-  std::string_view metavar;
-};
 constexpr OptionSpec kOptions[] = {
     {"--scenario", "NAME"},
     {"--reference", "FILE.csv"},
@@ -39,12 +36,7 @@ constexpr OptionSpec kOptions[] = {
     {"--help", ""},
 };
 
-const OptionSpec* find_option(std::string_view name) {
-  for (const OptionSpec& o : kOptions) {
-    if (o.name == name) return &o;
-  }
-  return nullptr;
-}
+const OptionSpec* find_option(std::string_view name) { return cms::app::find_option(kOptions, name); }
 
 std::string fmt(const char* format, double x) {
   char buf[64];
@@ -151,32 +143,11 @@ int run_simulate(std::span<const std::string_view> args, std::FILE* out, std::FI
 
 Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view> args) {
   SimulateOptions o;
-  std::set<std::string_view> seen;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view arg = args[i];
-    if (arg == "-h") {
-      o.help = true;
-      continue;
-    }
-    if (arg.substr(0, 2) != "--") {
-      return usage_error(cat("unexpected argument '", arg, "', expected an option starting with --"));
-    }
-    const std::size_t eq = arg.find('=');
-    const std::string_view name = arg.substr(0, eq);
-    const OptionSpec* spec = find_option(name);
-    if (spec == nullptr) return usage_error(cat("unknown option '", name, "'"));
-    if (!seen.insert(spec->name).second) return usage_error(cat(name, " given more than once"));
-
-    std::string_view value;
-    if (spec->metavar.empty()) {
-      if (eq != std::string_view::npos) return usage_error(cat(name, " takes no value"));
-    } else if (eq != std::string_view::npos) {
-      value = arg.substr(eq + 1);
-    } else if (i + 1 < args.size() && args[i + 1].substr(0, 2) != "--") {
-      value = args[++i];
-    } else {
-      return usage_error(cat(name, " needs a value, expected ", name, " ", spec->metavar));
-    }
+  Outcome<std::vector<ScannedOption>> scanned = scan_options(args, kOptions);
+  if (!scanned) return usage_error(scanned.error());
+  for (const ScannedOption& opt : scanned.value()) {
+    const std::string_view name = opt.name;
+    const std::string_view value = opt.value;
 
     if (name == "--scenario") {
       if (find_scenario(value) == nullptr) {

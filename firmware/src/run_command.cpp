@@ -4,6 +4,7 @@
 
 #include "app_config.hpp"
 #include "exit_codes.hpp"
+#include "option_scan.hpp"
 #include "number_text.hpp"
 #include "rt/realtime.hpp"
 #include "rt/rt_loop.hpp"
@@ -24,10 +25,6 @@
 namespace cms::app {
 namespace {
 
-struct OptionSpec {
-  std::string_view name;
-  std::string_view metavar;  //!< empty for flags
-};
 constexpr OptionSpec kOptions[] = {
     {"--udp", "[ADDR:]PORT"},    {"--config", "FILE.json"},
     {"--drive", "KIND"},         {"--scenario", "NAME"},   {"--reference", "FILE.csv"}, {"--duration", "S"},
@@ -40,12 +37,7 @@ constexpr OptionSpec kOptions[] = {
 constexpr int kMaxPriority = 98;
 constexpr int kMaxOverrunsLimit = 1000000;
 
-const OptionSpec* find_option(std::string_view name) {
-  for (const OptionSpec& o : kOptions) {
-    if (o.name == name) return &o;
-  }
-  return nullptr;
-}
+const OptionSpec* find_option(std::string_view name) { return cms::app::find_option(kOptions, name); }
 
 Failure usage_error(const std::string& what) { return fail(cat("cms-ik run: ", what, " (see cms-ik run --help)")); }
 
@@ -96,31 +88,11 @@ double max_delay_s() { return static_cast<double>(hal::kSimMaxDelayCycles) * cor
 
 Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
   RunOptions o;
-  std::set<std::string_view> seen;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view arg = args[i];
-    if (arg == "-h") {
-      o.help = true;
-      continue;
-    }
-    if (arg.substr(0, 2) != "--") {
-      return usage_error(cat("unexpected argument '", arg, "', expected an option starting with --"));
-    }
-    const std::size_t eq = arg.find('=');
-    const std::string_view name = arg.substr(0, eq);
-    const OptionSpec* spec = find_option(name);
-    if (spec == nullptr) return usage_error(cat("unknown option '", name, "'"));
-    if (!seen.insert(spec->name).second) return usage_error(cat(name, " given more than once"));
-    std::string_view value;
-    if (spec->metavar.empty()) {
-      if (eq != std::string_view::npos) return usage_error(cat(name, " takes no value"));
-    } else if (eq != std::string_view::npos) {
-      value = arg.substr(eq + 1);
-    } else if (i + 1 < args.size() && args[i + 1].substr(0, 2) != "--") {
-      value = args[++i];
-    } else {
-      return usage_error(cat(name, " needs a value, expected ", name, " ", spec->metavar));
-    }
+  Outcome<std::vector<ScannedOption>> scanned = scan_options(args, kOptions);
+  if (!scanned) return usage_error(scanned.error());
+  for (const ScannedOption& opt : scanned.value()) {
+    const std::string_view name = opt.name;
+    const std::string_view value = opt.value;
 
     if (name == "--drive") {
       if (value == "can") {
