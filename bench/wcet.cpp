@@ -5,9 +5,11 @@
 // The inputs are tests/support/adversarial_cycles.hpp (the timing test's): random configurations
 // over the full joint range, exact and near singularities, R -> 0, pitch -> 90 deg, all or some
 // joints locked, non-finite inputs, maximum scaling. Phases:
-//   hot   every input is run once untimed, then timed (code and data in cache);
-//   cold  before every timed run a buffer larger than the last-level cache is read (evicted);
-//   worst the slowest inputs of each phase (by wall time) are re-run many times: the minimum over
+//   hot   every input is run once untimed, then timed twice (code and data in cache);
+//   cold  before each of the two timed runs a buffer larger than the last-level cache is read
+//         and written (evicted);
+//   worst the slowest inputs of each phase (by the smaller of their two wall times) are re-run many
+//         times: the minimum over
 //         the re-runs is their compute time without OS noise (a preemption, an interrupt or the
 //         hypervisor cannot make a run faster), the maximum of those minima the compute WCET,
 //         and its input is printed.
@@ -131,7 +133,7 @@ struct Worst {
   AdversarialCycle cycle;
 };
 
-// Keeps the K slowest inputs (by single-run wall time) of a phase.
+// Keeps the K slowest inputs (by the smaller of their two timed runs) of a phase.
 class WorstSet {
  public:
   explicit WorstSet(std::size_t k) : k_(k) {}
@@ -157,6 +159,7 @@ struct PhaseResult {
   Stats cpu;
   Stats wall;
   Stats noise;             // wall - cpu per cycle
+  Stats best;              // per input, the smaller wall time of its two timed runs
   std::size_t preempted = 0;  // cycles with wall - cpu > 1 us
   std::int64_t compute_wcet_ns = 0;  // max over the re-run worst inputs of their min wall time
   AdversarialCycle worst;
@@ -177,6 +180,10 @@ void rerun_worst(const ControllerConfig& base, const WorstSet& ws, int reruns, E
     std::int64_t best = INT64_MAX;
     IkOutput out;
     for (int k = 0; k < reruns; ++k) {
+      if ((k & 63) == 63) {
+        const timespec nap{0, 2'000'000};  // RT throttling, as in the phases
+        nanosleep(&nap, nullptr);
+      }
       if (ev != nullptr) {
         ev->evict();
       } else {
@@ -206,6 +213,8 @@ void print_phase(const PhaseResult& r) {
               "%6.2f  p99.9 %6.2f  max %7.2f us\n",
               r.name.c_str(), r.cycles, r.seconds, us(r.wall.median), us(r.wall.p999), us(r.wall.max), us(r.cpu.median),
               us(r.cpu.p999), us(r.cpu.max));
+  std::printf("      per input, min of its 2 runs: median %.2f  p99.9 %.2f  max %.2f us\n", us(r.best.median),
+              us(r.best.p999), us(r.best.max));
   std::printf("      OS noise (wall - CPU): median %.2f  p99.9 %.2f  max %.2f us, %zu cycles preempted (> 1 us)\n",
               us(r.noise.median), us(r.noise.p999), us(r.noise.max), r.preempted);
   std::printf("      compute WCET (the %zu slowest inputs re-run %d times, minimum): %.2f us = %.3f %% of Ts = 12 ms; worst "
@@ -222,12 +231,13 @@ void json_phase(std::FILE* f, const PhaseResult& r, const char* sep) {
   const auto us = [](std::int64_t ns) { return static_cast<double>(ns) / 1000.0; };
   std::fprintf(f,
                "  \"%s\": {\"cycles\": %zu, \"seconds\": %.2f, \"cpu_us\": {\"median\": %.3f, \"p99_9\": %.3f, "
-               "\"max\": %.3f}, \"wall_us\": {\"median\": %.3f, \"p99_9\": %.3f, \"max\": %.3f}, \"noise_us\": "
-               "{\"median\": %.3f, \"p99_9\": %.3f, \"max\": %.3f}, \"preempted_cycles\": %zu, \"reruns\": %d, "
+               "\"max\": %.3f}, \"wall_us\": {\"median\": %.3f, \"p99_9\": %.3f, \"max\": %.3f}, \"min_of_2_us\": "
+               "{\"median\": %.3f, \"p99_9\": %.3f, \"max\": %.3f}, \"noise_us\": {\"median\": %.3f, \"p99_9\": %.3f, \"max\": %.3f}, \"preempted_cycles\": %zu, \"reruns\": %d, "
                "\"rerun_inputs\": %zu, \"compute_wcet_us\": %.3f,\n    \"worst_input\": {\"kind\": \"%s\", \"policy\": \"%s\", "
                "\"compensation\": %s, \"has_reference\": %s, \"status\": %u, \"locked\": %u, \"lock_passes\": %d, ",
                r.name.c_str(), r.cycles, r.seconds, us(r.cpu.median), us(r.cpu.p999), us(r.cpu.max), us(r.wall.median),
-               us(r.wall.p999), us(r.wall.max), us(r.noise.median), us(r.noise.p999), us(r.noise.max), r.preempted,
+               us(r.wall.p999), us(r.wall.max), us(r.best.median), us(r.best.p999), us(r.best.max), us(r.noise.median),
+               us(r.noise.p999), us(r.noise.max), r.preempted,
                r.reruns, r.rerun_inputs, us(r.compute_wcet_ns), cms::test::cycle_kind_name(r.worst.kind),
                r.worst.policy == cms::core::ScalingPolicy::ClosestPoint ? "closest" : "increment",
                r.worst.compensate ? "true" : "false", r.worst.in.has_reference ? "true" : "false",
@@ -308,13 +318,22 @@ int main(int argc, char** argv) {
     std::vector<std::int64_t> cpu_ns;
     std::vector<std::int64_t> wall_ns;
     std::vector<std::int64_t> noise_ns;
-    const std::size_t n = cold ? cycles : cycles;
+    std::vector<std::int64_t> best_ns;
+    const std::size_t n = cycles;
     cpu_ns.reserve(n);
+    best_ns.reserve(n);
     wall_ns.reserve(n);
     noise_ns.reserve(n);
     const auto t0 = std::chrono::steady_clock::now();
     IkOutput out;
     for (std::size_t i = 0; i < n; ++i) {
+      // A SCHED_FIFO thread that never sleeps is stopped for 50 ms every second by the kernel's
+      // RT throttling (sched_rt_runtime_us = 950000); the 12 ms loop sleeps > 99 % of the time
+      // and never meets it. A 2 ms sleep every ~50 ms of work keeps the benchmark like the loop.
+      if ((i & 4095U) == 0 && i > 0) {
+        const timespec nap{0, 2'000'000};
+        nanosleep(&nap, nullptr);
+      }
       const AdversarialCycle c = gen.next(base);
       const ControllerConfig cfg = config_for(base, c);
       if (cold) {
@@ -330,18 +349,26 @@ int main(int argc, char** argv) {
       }
       const Timing t = timed_step(cfg, c, out);
       g_sink = g_sink + out.u_rad_s(0);
+      // A second timed run of the same input (after another eviction when cold): the smaller of
+      // the two is the input's compute time unless noise hit both runs, which is what selects
+      // the candidates for the re-runs and gives the noise-free distribution.
+      if (cold) evictor.evict();
+      const Timing t2 = timed_step(cfg, c, out);
       const std::int64_t cpu_t = t.cpu_ns - ovh.cpu_ns;
       const std::int64_t wall_t = t.wall_ns - ovh.wall_ns;
+      const std::int64_t best_t = std::min(wall_t, t2.wall_ns - ovh.wall_ns);
       cpu_ns.push_back(cpu_t);
       wall_ns.push_back(wall_t);
+      best_ns.push_back(best_t);
       noise_ns.push_back(std::max<std::int64_t>(0, wall_t - cpu_t));
       if (wall_t - cpu_t > 1000) ++r.preempted;
-      worst.offer(wall_t, c);
+      worst.offer(best_t, c);
     }
     r.cycles = cpu_ns.size();
     r.cpu = stats_of(cpu_ns);
     r.wall = stats_of(wall_ns);
     r.noise = stats_of(noise_ns);
+    r.best = stats_of(best_ns);
     rerun_worst(base, worst, cold ? 10 : 200, cold ? &evictor : nullptr, ovh, r);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     print_phase(r);

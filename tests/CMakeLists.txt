@@ -33,9 +33,10 @@ endfunction()
 
 # Cross builds (toolchains/, presets aarch64 and armhf) run the tests under qemu-user. These
 # executables start host processes (the cms-ik executable, python3) by a shell command, which
-# cannot run a target binary there: built, but not registered. The cross preset checks the
-# executable itself by comparing its Section V run with the host's (tests/cross/).
-set(CMS_HOST_ONLY_TESTS test_cli test_udp_reference)
+# cannot run a target binary there: built, but not registered (an area's tests.cmake may
+# list(APPEND) its own). The cross preset checks the executable itself by comparing its
+# Section V run with the host's (tests/cross/).
+set(CMS_HOST_ONLY_TESTS test_cli test_udp_reference test_udp_run test_config)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/oracle_tests.cmake OPTIONAL)
@@ -48,4 +49,12 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/integration/rt_tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/timing/tests.cmake)
 if(CMAKE_CROSSCOMPILING)
   include(${CMAKE_CURRENT_SOURCE_DIR}/cross/tests.cmake)
+  # Plain add_test() tests that run host programs cannot be held back by cms_add_test: they are
+  # disabled here (ctest lists them as not run) until their tests.cmake registers them only
+  # if(NOT CMAKE_CROSSCOMPILING).
+  foreach(_t IN ITEMS plot_log)
+    if(TEST ${_t})
+      set_tests_properties(${_t} PROPERTIES DISABLED TRUE)
+    endif()
+  endforeach()
 endif()

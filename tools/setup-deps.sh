@@ -4,6 +4,10 @@
 set -euo pipefail
 
 packages=(cmake g++ make libeigen3-dev doctest-dev nlohmann-json3-dev python3-matplotlib)
+# The ARM cross builds of tools/test.sh: Debian's cross compilers and C libraries, qemu-user.
+packages+=(g++-aarch64-linux-gnu libc6-dev-arm64-cross g++-arm-linux-gnueabihf libc6-dev-armhf-cross qemu-user)
+# tools/bench.sh only (--bench): Google Benchmark and Orocos KDL, the comparison baseline.
+[ "${1:-}" = "--bench" ] && packages+=(libbenchmark-dev liborocos-kdl-dev python3)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -113,6 +113,35 @@ void check_fixed_svd_work() {
 
 }  // namespace
 
+template <int M>
+void check_pair_order() {
+  // Each pair once per sweep (so a sweep is a sweep), and the pairs of a round disjoint.
+  constexpr auto order = detail::round_robin_order<M>();
+  std::array<std::array<int, static_cast<std::size_t>(M)>, static_cast<std::size_t>(M)> seen{};
+  for (std::size_t k = 0; k < order.p.size(); ++k) {
+    REQUIRE(order.p[k] < order.q[k]);
+    ++seen[static_cast<std::size_t>(order.p[k])][static_cast<std::size_t>(order.q[k])];
+  }
+  for (int p = 0; p < M; ++p) {
+    for (int q = p + 1; q < M; ++q) CHECK(seen[static_cast<std::size_t>(p)][static_cast<std::size_t>(q)] == 1);
+  }
+  constexpr auto kPerRound = static_cast<std::size_t>(M / 2);
+  for (std::size_t k = 0; k < order.p.size(); k += kPerRound) {
+    unsigned used = 0;
+    for (std::size_t i = k; i < k + kPerRound; ++i) {
+      const unsigned bits = (1U << order.p[i]) | (1U << order.q[i]);
+      CHECK((used & bits) == 0U);
+      used |= bits;
+    }
+  }
+}
+
+TEST_CASE("SVD pair order: round-robin, every pair once per sweep, disjoint pairs per round") {
+  check_pair_order<2>();
+  check_pair_order<4>();
+  check_pair_order<6>();
+}
+
 TEST_CASE("SVD sweep counts are the fixed 5 / 9 / 12 and every call runs all of them") {
   // The counts test_jacobi_svd.cpp sized (worst first clean sweep + 2); changing them is a decision.
   CHECK(jacobi_sweeps(2) == 5);

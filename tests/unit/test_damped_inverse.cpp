@@ -229,7 +229,8 @@ void compare_with_reference(int count) {
       const Mat<M> J = around_eps<M>(rng, index, dm.eps);
       const Pinv<M> P = damped_pinv(J, dm.eps, dm.lambda_max);
       const Pinv<M> R = reference_pinv<M>(J, dm.eps, dm.lambda_max);
-      const double normJ = Eigen::JacobiSVD<Mat<M>>(J).singularValues()(0);
+      // With U and V: GCC 12 for armhf sees the values-only path as maybe-uninitialized (inside Eigen).
+      const double normJ = Eigen::JacobiSVD<Mat<M>>(J, Eigen::ComputeFullU | Eigen::ComputeFullV).singularValues()(0);
       const double err = (P - R).norm();
       const double tol = kRel * R.norm() + (paper ? 0.0 : gain_lipschitz(dm) * kSigmaAbs * normJ);
       const double ratio = tol > 0.0 ? err / tol : (err == 0.0 ? 0.0 : 2.0);

@@ -29,6 +29,10 @@ enum class SvdStatus : std::uint8_t {
 //! equal singular values 1 and 1e-3; 36 needed 9). The count is that plus two
 //! sweeps, each of which squares the remaining off-diagonal mass; the test fails
 //! if the margin ever shrinks. M=3 and M=5 (unused) get the next size's count.
+//! Those figures are of the cyclic-by-rows pair order the counts were sized with;
+//! the round-robin order used since (PairOrder below, for speed) needs at most
+//! 3 / 6 / 9 sweeps on the same matrices, so the counts were kept and the margin
+//! is 2 / 3 / 3 sweeps.
 constexpr int jacobi_sweeps(int M) noexcept { return M <= 1 ? 1 : (M <= 2 ? 5 : (M <= 4 ? 9 : 12)); }
 
 //! Rotation threshold: a pair is orthogonal when |w_p.w_q| <= tol*|w_p||w_q|.
@@ -85,7 +89,6 @@ void complete_column(Eigen::Matrix<double, N, M>& Q, const std::array<bool, stat
   }
   Q.col(j) = best / best_norm;
 }
-
 
 //! Raw column storage of the sweeps: Cols<M, N>[j] is one contiguous column of N doubles.
 template <int M, int N>
@@ -144,7 +147,8 @@ inline double dot2(const double* a, const double* b) noexcept {
 }
 
 //! The rotation sweeps on raw column arrays. W[j] is column j of the scaled A^T (row j of A),
-//! VB[j] column j of V_B (skipped when kVectors is false). nrm[j] = |W[j]|^2 on return.
+//! VB[j] column j of V_B (skipped when kVectors is false). nrm[j] = |W[j]|^2 on entry and
+//! kept so (each rotated pair's norms taken afresh).
 //! Returns sweeps_to_converge. Every sweep visits every pair; a pair that needs no rotation
 //! gets the identity, applied like any other, so the work does not depend on the data.
 template <int M, int N, bool kVectors>
@@ -152,7 +156,6 @@ int jacobi_sweep_all(Cols<M, N>& W, Cols<M, M>& VB, Vals<M>& nrm, double floor_s
   constexpr PairOrder<M> kOrder = round_robin_order<M>();
   constexpr double kTolSq = kJacobiTol * kJacobiTol;
   constexpr int kSweeps = jacobi_sweeps(M);
-  for (int j = 0; j < M; ++j) nrm[j] = dot2<N>(W[j], W[j]);
   int converged = 0;
   for (int sweep = 0; sweep < kSweeps; ++sweep) {
     CMS_WORK_COUNT(svd_sweeps[M] += 1);
@@ -164,7 +167,8 @@ int jacobi_sweep_all(Cols<M, N>& W, Cols<M, M>& VB, Vals<M>& nrm, double floor_s
       double* wq = W[q];
       const double alpha = nrm[p];
       const double beta = nrm[q];
-      const double gamma = Eigen::Map<const Eigen::Matrix<double, N, 1>>(wp).dot(Eigen::Map<const Eigen::Matrix<double, N, 1>>(wq));
+      using Col = Eigen::Matrix<double, N, 1>;
+      const double gamma = Eigen::Map<const Col>(wp).dot(Eigen::Map<const Col>(wq));
       // |gamma| > tol sqrt(alpha beta), squared: no square root in the test. The scaling of
       // the input (max |w_ij| in [1/2, 1), ||W||_F >= 1/2) keeps every square here finite and normal.
       // Plain comparisons, not std::fmin: the data is finite here, and fmin is a library call
@@ -191,12 +195,12 @@ int jacobi_sweep_all(Cols<M, N>& W, Cols<M, M>& VB, Vals<M>& nrm, double floor_s
       }
       rotated = rotated || needed;
       // Eigen's fixed-size maps put the N rows into SIMD lanes where the target has them (SSE2,
-      // NEON), with the same results as the scalar loop. The rotated columns' squared norms are
-      // taken fresh, never updated as alpha - t gamma, which cancels when a column is annihilated.
-      Eigen::Map<Eigen::Matrix<double, N, 1>> wpv(wp);
-      Eigen::Map<Eigen::Matrix<double, N, 1>> wqv(wq);
-      const Eigen::Matrix<double, N, 1> x = c * wpv - s * wqv;
-      const Eigen::Matrix<double, N, 1> y = s * wpv + c * wqv;
+      // NEON). The rotated columns' squared norms are taken fresh, never updated as
+      // alpha - t gamma, which cancels when a column is annihilated.
+      Eigen::Map<Col> wpv(wp);
+      Eigen::Map<Col> wqv(wq);
+      const Col x = c * wpv - s * wqv;
+      const Col y = s * wpv + c * wqv;
       wpv = x;
       wqv = y;
       nrm[p] = x.squaredNorm();
@@ -300,11 +304,13 @@ Svd<M, N> jacobi_svd(const Eigen::Matrix<double, M, N>& A) noexcept {
   // Rotations preserve ||W||_F, so the deflation level is fixed for the whole run.
   // Since ||W||_F >= 1/2 after the scaling, a rotated pair has alpha*beta > (4 eps)^4 > 1e-60
   // and gamma^2 > 1e-91: no underflow in the rotation's squares.
-  double fro_sq = 0.0;
-  for (int j = 0; j < M; ++j) fro_sq += detail::dot2<N>(W[j], W[j]);
-  const double floor_sq = kJacobiDeflate * kJacobiDeflate * fro_sq;
-
   detail::Vals<M> nrm;
+  double fro_sq = 0.0;
+  for (int j = 0; j < M; ++j) {
+    nrm[j] = detail::dot2<N>(W[j], W[j]);
+    fro_sq += nrm[j];
+  }
+  const double floor_sq = kJacobiDeflate * kJacobiDeflate * fro_sq;
   out.sweeps_to_converge = detail::jacobi_sweep_all<M, N, true>(W, VB, nrm, floor_sq);
 
   // Column norms are the singular values; sort them (and the columns) descending.
@@ -366,10 +372,13 @@ Eigen::Matrix<double, M, 1> jacobi_singular_values(const Eigen::Matrix<double, M
     return sigma;
   }
   detail::Cols<M, M> VB;  // not touched: kVectors = false
-  double fro_sq = 0.0;
-  for (int j = 0; j < M; ++j) fro_sq += detail::dot2<N>(W[j], W[j]);
-  const double floor_sq = kJacobiDeflate * kJacobiDeflate * fro_sq;
   detail::Vals<M> nrm;
+  double fro_sq = 0.0;
+  for (int j = 0; j < M; ++j) {
+    nrm[j] = detail::dot2<N>(W[j], W[j]);
+    fro_sq += nrm[j];
+  }
+  const double floor_sq = kJacobiDeflate * kJacobiDeflate * fro_sq;
   detail::jacobi_sweep_all<M, N, false>(W, VB, nrm, floor_sq);
   constexpr auto kM = static_cast<std::size_t>(M);
   std::array<double, kM> norms{};
