@@ -137,6 +137,18 @@ std::vector<IkCase> ik_cases(const core::ControllerConfig& cfg, Set set, int n, 
   return out;
 }
 
+std::vector<IkCase> ik_cases_at(const core::ControllerConfig& cfg, const std::vector<Vec6>& qs, std::uint64_t seed) {
+  Rng rng(seed ^ 0x5eedULL);
+  std::vector<IkCase> out;
+  out.reserve(qs.size());
+  for (const Vec6& q : qs) {
+    IkCase c;
+    fill_reference(cfg, q, rng, c);
+    out.push_back(c);
+  }
+  return out;
+}
+
 Mat6 geometric_jacobian(const core::ControllerConfig& cfg, const Vec6& q) {
   const core::TaskKinematics tk = core::task_kinematics(cfg.robot, cfg.ik, q);
   const double pitch = tk.r(4);

@@ -47,6 +47,10 @@ std::vector<Vec6> configurations(const core::ControllerConfig& cfg, Set set, int
 //! at least one joint are kept.
 std::vector<IkCase> ik_cases(const core::ControllerConfig& cfg, Set set, int n, std::uint64_t seed);
 
+//! Cycle inputs on the given configurations, built as ik_cases builds them (a reference near
+//! r(q) with a rate, a previous command of up to half the speed limit), seeded.
+std::vector<IkCase> ik_cases_at(const core::ControllerConfig& cfg, const std::vector<Vec6>& qs, std::uint64_t seed);
+
 //! The geometric Jacobian of the head point, [v; omega] in the base frame (what KDL computes):
 //! rebuilt from task_kinematics (J_CE's top rows, and E(eta) times its bottom rows).
 Mat6 geometric_jacobian(const core::ControllerConfig& cfg, const Vec6& q);

@@ -39,11 +39,187 @@ def medians(bench):
     return out
 
 
+# Budget model for a Cortex-A53/A72-class board (docs/PERFORMANCE.md states these assumptions).
+TS_US = 12000.0
+CORES = (("Cortex-A53", 1.2, 0.5), ("Cortex-A72", 1.5, 1.0))  # name, clock GHz, typical IPC
+PESSIMISTIC_CPI = 8      # every instruction waits a full FP multiply-add latency, no overlap at all
+LONG_OP_CYCLES = 32      # every divide / square root, unpipelined
+MISS_NS = 200.0          # every distinct cache line of the cycle from DRAM, one after the other
+
+
+def insn_section(insn, nominal_ns, loads):
+    """The instruction-count section (tools/instruction_counts.py's JSON) and its headline row."""
+    ar = insn["arches"]
+    x86, arm = ar["x86_64"], ar.get("aarch64")
+    cols = [("x86_64", "x86-64")] + ([("aarch64", "aarch64")] if arm else []) + \
+        ([("armhf", "armhf")] if "armhf" in ar else [])
+    desc = insn["case_descriptions"]
+    ref = arm or x86
+    refname = "aarch64" if arm else "x86-64"
+    worst_name, worst = max(ref["cases"].items(), key=lambda kv: kv[1]["max"])
+    ratio = worst["ratio_max_to_nominal"]
+    no_pass = ref["by_passes"]["0"]["max"] / ref["nominal_median"]
+    b = ref["bound"]
+    head = ("| worst-case / nominal instructions per cycle (%s; observed, no eq. 10 pass, 6-pass bound) | adversarial "
+            "| **%.2f** (%.2f, %.2f) | <= 1.25 | %s |"
+            % (refname, ratio, no_pass, b["bound"] / ref["nominal_median"], "yes" if ratio <= 1.25 else "**no**"))
+    L = []
+    L.append("## Instructions per IK cycle (determinism without timer noise)")
+    L.append("")
+    L.append("`tools/instruction-counts.sh` (called by `tools/bench.sh`) runs `cms_insn_count`")
+    L.append("(`bench/insn_count.cpp`) for every case below, %d cycles each (%d for the adversarial mix)."
+             % (insn["cycles"], insn["adversarial_cycles"]))
+    L.append("Every cycle is one `ik_step` call in a region of its own, so the counts are per cycle, not")
+    L.append("averages. x86-64: %s with `--collect-atstart=no`; the program switches collection on and off"
+             % x86["tool"].split(" --")[0])
+    L.append("around the call (`CALLGRIND_TOGGLE_COLLECT`) and dumps after it (`CALLGRIND_DUMP_STATS`), so")
+    L.append("dump k is cycle k. aarch64: valgrind does not exist for it here and Debian's qemu-user ships no")
+    L.append("plugins (it does export the plugin API: `qemu-aarch64 -plugin`), so `bench/qemu_insn_plugin.c`, a")
+    L.append("small TCG plugin built with the host compiler, adds one to a counter in the translated code of")
+    L.append("every guest instruction and writes the counter at each entry of `cms_insn_mark()`, which")
+    L.append("brackets every cycle (armhf likewise under qemu-arm). All subtract the count of case `empty` (the same regions without the call:")
+    L.append("%d instructions under callgrind, %d under qemu on aarch64). **Cross-check**: the plugin run on the"
+             % (x86["harness"], arm["harness"] if arm else 0))
+    cc = insn.get("crosscheck_x86")
+    if cc:
+        L.append("x86-64 binary (%s) gives per-cycle counts **identical** to callgrind's on all %d cycles"
+                 % (cc["tool"].replace("qemu-x86_64 version", "qemu-x86_64"), cc["cycles"]))
+        L.append("(max |difference| %d after the harness is subtracted): two tools that share no code agree to the"
+                 % cc["max_abs_difference"])
+        L.append("instruction, which is what the aarch64 column rests on. The plugin also counts divides and")
+    L.append("square roots (by mnemonic) and the distinct 64-byte code and data lines each cycle touches.")
+    L.append("The counts are exact and reproducible (seeded inputs); machine load does not change them.")
+    L.append("Binaries: x86-64 %s; aarch64 and armhf %s; all -O3 -DNDEBUG, generic targets (no -march /"
+             % (x86.get("compiler", "?"), arm.get("compiler", "?") if arm else "-"))
+    L.append("-mcpu), with Debian's glibc and libm of each architecture (`qemu -L /usr/<triple>`). x86-64's")
+    L.append("libm picks its variants (FMA ones on this CPU) at run time; the two x86-64 tools took the same,")
+    L.append("or their counts would differ.")
+    L.append("")
+    hdr = "| case | inputs |" + "".join(" %s median / max |" % n for _, n in cols) + \
+        " max / nominal (%s) | same, cycles without an eq. 10 pass | eq. 10 passes, max | div + sqrt, max (%s) |" \
+        % (refname, refname)
+    L.append(hdr)
+    L.append("|---|---|" + "---|" * len(cols) + "---|---|---|---|")
+    for name in ref["cases"]:
+        c = ref["cases"][name]
+        L.append("| `%s` | %s |" % (name, desc.get(name, "")) +
+                 "".join(" %d / %d |" % (ar[k]["cases"][name]["median"], ar[k]["cases"][name]["max"]) for k, _ in cols) +
+                 " %.2f | %s | %d | %d |" % (c["ratio_max_to_nominal"],
+                                            "%.2f" % (c["max_0_passes"] / ref["nominal_median"]) if c.get("max_0_passes") else "-",
+                                            c["passes_max"], c["slow"]["max"]))
+    L.append("")
+    L.append("By the number of eq. (10) passes (all cases but the rejected measurement, which brakes without")
+    L.append("solving eq. (5): %d / %d instructions):" % (ref["cases"]["reject_q_nonfinite"]["median"],
+                                                         ref["cases"]["reject_q_nonfinite"]["max"]))
+    L.append("")
+    L.append("| eq. (10) passes | cycles |" + "".join(" %s median / max |" % n for _, n in cols) + " max / nominal (%s) |" % refname)
+    L.append("|---|---|" + "---|" * len(cols) + "---|")
+    for p, v in ref["by_passes"].items():
+        L.append("| %s | %d |" % (p, v["n"]) +
+                 "".join(" %d / %d |" % (ar[k]["by_passes"][p]["median"], ar[k]["by_passes"][p]["max"]) for k, _ in cols) +
+                 " %.2f |" % (v["max"] / ref["nominal_median"]))
+    L.append("")
+    L.append("Cost of one eq. (10) pass, from case `pass_cost` (%d locked inputs run with compensation on,"
+             % b["per_pass_pairs"])
+    L.append("then off; difference / passes): " + "; ".join(
+        "%s median %.0f, max %.0f instructions" % (n, ar[k]["bound"]["per_pass_median"], ar[k]["bound"]["per_pass_max"])
+        for k, n in cols) + ".")
+    L.append("With at most 6 passes (the bound `tests/timing/test_bounded_work.cpp` asserts; at most 593 SVD")
+    L.append("column pairs per cycle) the **bounded worst case** is the largest cycle without a pass plus six")
+    L.append("times the largest pass: " + "; ".join(
+        "%s %d + 6 x %.0f = **%d** instructions (%.2fx nominal), of which <= %d divides / square roots"
+        % (n, ar[k]["bound"]["max_0_passes"], ar[k]["bound"]["per_pass_max"], ar[k]["bound"]["bound"],
+           ar[k]["bound"]["bound"] / ar[k]["nominal_median"], ar[k]["bound"]["slow_bound"]) for k, n in cols) + ".")
+    L.append("The most passes seen in these inputs: %d. A cycle touches at most %d code and %d data lines"
+             % (b["observed_passes_max"], b["code_lines_max"], b["data_lines_max"]))
+    L.append("(%s, 64 bytes each; the harness's own %d + %d included)." % (refname, ref["harness_lines"][0], ref["harness_lines"][1]))
+    if nominal_ns:
+        L.append("On this machine `BM_IkCycle_Nominal` (%.0f ns, the same 512 inputs as case `nominal`) runs"
+                 % nominal_ns)
+        L.append("%.1f x86-64 instructions per ns; at that rate the x86-64 bound is %.1f us."
+                 % (x86["nominal_median"] / nominal_ns, x86["bound"]["bound"] / (x86["nominal_median"] / nominal_ns) / 1e3))
+    L.append("")
+    L.append("**Goal (worst case within 1.25x nominal): %s.** Worst observed %.2fx (`%s`, %d eq. (10) passes);"
+             % ("met" if ratio <= 1.25 else "not met", ratio, worst_name, worst["worst"]["passes"]))
+    L.append("what the excess is:")
+    L.append("")
+    L.append("- eq. (10) passes: each re-solves eq. (5) (a 2x6 and a 4x6 SVD, 5 x 1 and 9 x 6 pair visits) and")
+    L.append("  re-runs Fig. 3, +%.0f %% of the nominal count per pass on %s. This is bounded work (at most"
+             % (100.0 * b["per_pass_median"] / ref["nominal_median"], refname))
+    L.append("  6 passes, each a fixed amount), but it is input-dependent by design: only joints that hit")
+    L.append("  their caps trigger it. Making every cycle pay for 6 passes would meet the ratio at %.1fx the"
+             % (b["bound"] / ref["nominal_median"]))
+    L.append("  nominal cost; the WCET argument instead uses the bound above.")
+    L.append("- without any pass the spread is %.2fx. What remains is libm and the scaling policy (from"
+             % no_pass)
+    L.append("  `callgrind_annotate` of the largest 0-pass cycle, x86-64, when this section was written:")
+    L.append("  glibc's `__remainder_finite` 5,924 of its 45,434 instructions): `std::remainder` in `wrap_angle`")
+    L.append("  loops over the exponent difference, so the 1e300 references of `max_scaling` cost ~6,000 more")
+    L.append("  (bounded: at most ~2,100 bits), and the closest-point policy of Fig. 3 costs up to ~2,000 more")
+    L.append("  than the increment policy. Clamping the angle errors before wrapping (an |e| beyond 1e6 rad")
+    L.append("  carries no angle information in double precision) would remove the first.")
+    L.append("- the rejected measurement is far cheaper (it brakes without eq. 5), the rejected reference,")
+    L.append("  rate and previous command and the out-of-range q cost what a valid cycle costs; exact and near")
+    L.append("  singularities cost the same as nominal (fixed SVD sweeps): the singular cases' medians are")
+    L.append("  within %.0f %% of nominal." % (100.0 * max(abs(ref["cases"][n]["median"] / ref["nominal_median"] - 1.0)
+                                                  for n in ("near_singular", "singular_exact", "singular_near"))))
+    L.append("")
+    L.append("## Budget on a Cortex-A53/A72-class target")
+    L.append("")
+    if arm:
+        W, S = arm["bound"]["bound"], arm["bound"]["slow_bound"]
+        lines = arm["bound"]["code_lines_max"] + arm["bound"]["data_lines_max"]
+        L.append("From the aarch64 counts: bounded worst case W = %d instructions per cycle, of which S = %d"
+                 % (W, S))
+        L.append("divides / square roots, and at most %d distinct cache lines (armhf, a 32-bit userland on the"
+                 % lines)
+        L.append("same cores, in the rows below it). Assumptions, stated so they can be checked on the board: a")
+        L.append("typical IPC of 0.5 for the in-order dual-issue A53 and 1.0 for the out-of-order A72 on this")
+        L.append("dependent floating-point code (assumed, not measured here); a pessimistic model with no overlap")
+        L.append("at all: every instruction %d cycles (assumed at or above the result latency of any pipelined"
+                 % PESSIMISTIC_CPI)
+        L.append("instruction this code uses on either core, fused multiply-add and L1 loads included), every")
+        L.append("divide / square root %d cycles (unpipelined), every cache line from DRAM at %.0f ns, one after"
+                 % (LONG_OP_CYCLES, MISS_NS))
+        L.append("the other (no prefetch, no overlap).")
+        L.append("")
+        L.append("| code, core, clock | nominal, typical IPC | W, typical IPC | W, pessimistic, hot cache | W, pessimistic, cold cache | share of Ts = 12 ms |")
+        L.append("|---|---|---|---|---|---|")
+        worst_share = 0.0
+        for key in ("aarch64", "armhf"):
+            if key not in ar:
+                continue
+            r = ar[key]
+            Wk, Sk = r["bound"]["bound"], r["bound"]["slow_bound"]
+            cold_us = (r["bound"]["code_lines_max"] + r["bound"]["data_lines_max"]) * MISS_NS / 1e3
+            for core, ghz, ipc in CORES:
+                nom_us = r["nominal_median"] / ipc / ghz / 1e3
+                typ_us = Wk / ipc / ghz / 1e3
+                pes_us = ((Wk - Sk) * PESSIMISTIC_CPI + Sk * LONG_OP_CYCLES) / ghz / 1e3
+                worst_share = max(worst_share, (pes_us + cold_us) / TS_US * 100.0)
+                L.append("| %s, %s, %.1f GHz | %.0f us | %.0f us | %.0f us | %.0f us | %.2f %% typical, %.1f %% pessimistic cold |"
+                         % (key, core, ghz, nom_us, typ_us, pes_us, pes_us + cold_us, typ_us / TS_US * 100.0,
+                            (pes_us + cold_us) / TS_US * 100.0))
+        L.append("")
+        L.append("The pessimistic cold-cache figure, at most %.1f %% of Ts, leaves %.0f %% of the 12 ms period to the"
+                 % (worst_share, 100.0 - worst_share))
+        L.append("drive I/O, the log writer and the OS; the IK step is not what limits Ts on such a board. What this does")
+        L.append("not cover: OS and interrupt latency on the board (isolcpus / nohz_full / PREEMPT_RT, see the")
+        L.append("README's deployment section) and the CAN exchange of the cycle; the figures should be confirmed")
+        L.append("on the board with `cms_wcet` (it cross-builds: `cmake --preset bench-aarch64`).")
+    else:
+        L.append("(no aarch64 counts in this run)")
+    L.append("")
+    return head, L
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bench", required=True)
     ap.add_argument("--bench-log", required=True)
     ap.add_argument("--wcet", required=True)
+    ap.add_argument("--insn", help="tools/instruction_counts.py JSON")
+    ap.add_argument("--loads", help="file of 'phase: /proc/loadavg' lines written by tools/bench.sh")
     ap.add_argument("--cache", required=True)
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
@@ -89,14 +265,30 @@ def main():
     bound = max(hot["compute_wcet_us"], cold["compute_wcet_us"], hot["min_of_2_us"]["max"], cold["min_of_2_us"]["max"])
     wcet_ok = bound < 50.0
 
+    loads = [l.strip() for l in open(a.loads)] if a.loads and os.path.exists(a.loads) else []
+    insn_head, insn_lines = (None, [])
+    if a.insn:
+        insn_head, insn_lines = insn_section(json.load(open(a.insn)), t("BM_IkCycle_Nominal"), loads)
+    env = " ".join("%s=%s" % (k, v) for k, v in sorted(os.environ.items()) if k.startswith(("CMS_BENCH", "CMS_WCET", "CMS_INSN")))
+    peak = max([float(l.split()[1]) for l in loads if len(l.split()) > 1] or [0.0])  # 1-min load at a phase start
+
     L = []
-    L.append("# Performance: SVD, IK cycle vs Orocos KDL, worst-case execution time")
+    L.append("# Performance: SVD, IK cycle vs Orocos KDL, worst-case execution time, instruction counts")
     L.append("")
-    L.append("Generated by `tools/bench.sh` (do not edit by hand): one run of `cms_bench` (Google Benchmark) and")
-    L.append("`cms_wcet` on the same machine, one after the other. Times are medians of %d repetitions of"
+    L.append("Generated by `%s` (do not edit by hand): one run of `cms_bench` (Google Benchmark),"
+             % ((env + " " if env else "") + "tools/bench.sh"))
+    L.append("`cms_wcet` and the instruction counts on the same machine, one after the other. Times are medians of %d repetitions of"
              % int(bench["benchmarks"][0].get("repetitions", 0) or 0))
     L.append("CPU time (Google Benchmark's `cpu_time`: preemption excluded), wall-clock medians next to them;")
     L.append("ratios are of CPU-time medians, so the comparison holds whatever else the machine was doing.")
+    if peak > 0.5:
+        # On 2 CPUs a 1-min load above ~0.5 at a phase start means another process was competing.
+        L.append("**This run shared the machine** (1-min load average up to %.2f at a phase start on %d CPUs,"
+                 % (peak, ctx.get("num_cpus", 0)))
+        L.append("see the table below): other processes competed for the CPUs, so absolute times, the")
+        L.append("single-run maxima and the min-of-2 figures carry that load; ratios of interleaved")
+        L.append("CPU-time medians and the re-run minima are the robust figures, and the instruction counts are")
+        L.append("not affected at all.")
     L.append("")
     L.append("## Machine and build")
     L.append("")
@@ -119,6 +311,8 @@ def main():
              % (dpkg_version("libeigen3-dev"), dpkg_version("libbenchmark-dev"), ctx.get("library_build_type", "?"),
                 dpkg_version("liborocos-kdl-dev")))
     L.append("| date | %s |" % ctx.get("date", "?"))
+    if loads:
+        L.append("| load average (1 / 5 / 15 min) at the start of each phase | %s |" % "; ".join(loads))
     L.append("")
     L.append("## Headline ratios")
     L.append("")
@@ -138,6 +332,8 @@ def main():
              "| %.1f / %.1f us (%.1f / %.1f us) | < 50 us | %s |"
              % (hot["compute_wcet_us"], cold["compute_wcet_us"], hot["min_of_2_us"]["max"], cold["min_of_2_us"]["max"],
                 "yes" if wcet_ok else "**no**"))
+    if insn_head:
+        L.append(insn_head)
     L.append("")
     L.append("## Benchmarks (medians)")
     L.append("")
@@ -164,7 +360,7 @@ def main():
     L.append("  The chain is built from `RobotModel` (a fixed base segment, then per joint `Joint(RotAxis)`")
     L.append("  with the tip at the next joint's offset, the last tip at flange + head offset).")
     L.append("")
-    L.append("Self-checks run before the timings (`cms_bench --self-check`, ctest label `bench`):")
+    L.append("Self-checks run before the timings (`cms_bench --self-check`, also run by CI in `tools/test.sh`):")
     L.append("")
     L.append("```")
     L.extend(selfcheck)
@@ -222,6 +418,7 @@ def main():
     L.append("most 6 eq. (10) passes, at most 593 SVD column pairs per cycle, no other data-dependent loop")
     L.append("beyond fixed bounds.")
     L.append("")
+    L.extend(insn_lines)
     L.append("## Goals: met or not, and what was done")
     L.append("")
     L.append("- SVD <= 0.6x Eigen JacobiSVD: %s. The SVD as first written (cyclic pair order, Eigen column"
@@ -268,6 +465,16 @@ def main():
              % (hot["wall_us"]["max"], cold["wall_us"]["max"],
                 "under" if max(hot["wall_us"]["max"], cold["wall_us"]["max"]) < 50 else "over"))
     L.append("  reported as such; on the target the isolated CPU (isolcpus, nohz_full) is what bounds it.")
+    if not wcet_ok and max(hot["compute_wcet_us"], cold["compute_wcet_us"]) < 50.0 and peak > 0.5:
+        L.append("  On this run the conservative bound failed because the machine was shared (see the top): a")
+        L.append("  min-of-2 above the re-run minimum by %.0fx means both runs of that input were hit by the other"
+                 % (max(hot["min_of_2_us"]["max"] / hot["compute_wcet_us"], cold["min_of_2_us"]["max"] / cold["compute_wcet_us"])))
+        L.append("  processes' load; the re-run minima, the compute, are under 50 us. A run on an idle machine is")
+        L.append("  what settles the conservative figure.")
+    if insn_head:
+        L.append("- Worst-case instructions per cycle within 1.25x nominal: see \"Instructions per IK cycle\"")
+        L.append("  above (headline row); the work is bounded by counts, not input-independent, and the budget")
+        L.append("  argument for the ARM target uses the bound.")
     L.append("")
     text = "\n".join(L) + "\n"
     with open(a.out, "w") as f:
