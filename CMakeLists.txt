@@ -21,6 +21,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_subdirectory(core)
 add_subdirectory(hal)
 add_subdirectory(firmware)
+add_subdirectory(host_sim)  # cms-host-sim: the six CiA 402 drives on a CAN bus
 add_subdirectory(bench)  # empty unless -DCMS_BUILD_BENCH=ON (option declared there)
 
 if(CMS_BUILD_TESTS)

@@ -1,8 +1,19 @@
 # cms_hal: the Drive interface the control loop talks to, and its backends.
-# Today the in-process SimDrive; the CAN CiA 402 drive plugs in here later.
+# The in-process SimDrive, and the CANopen CiA 402 drive over a CAN bus (SocketCAN on
+# Linux, an in-process loopback medium for tests).
 set(CMS_HAL_SOURCES
   src/drive.cpp
-  src/sim_drive.cpp)
+  src/sim_drive.cpp
+  src/can/mono_clock.cpp
+  src/can/loopback_bus.cpp
+  src/canopen/protocol.cpp
+  src/canopen/cia402.cpp
+  src/canopen/can_drive.cpp
+  src/canopen/can_drive_startup.cpp)
+# The only file that includes Linux's CAN headers.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  list(APPEND CMS_HAL_SOURCES src/can/socketcan_bus.cpp)
+endif()
 
 add_library(cms_hal STATIC ${CMS_HAL_SOURCES})
 add_library(cms::hal ALIAS cms_hal)

@@ -6,8 +6,12 @@ set -euo pipefail
 packages=(cmake g++ make libeigen3-dev doctest-dev nlohmann-json3-dev python3-matplotlib)
 # The ARM cross builds of tools/test.sh: Debian's cross compilers and C libraries, qemu-user.
 packages+=(g++-aarch64-linux-gnu libc6-dev-arm64-cross g++-arm-linux-gnueabihf libc6-dev-armhf-cross qemu-user)
-# tools/bench.sh only (--bench): Google Benchmark and Orocos KDL, the comparison baseline.
-[ "${1:-}" = "--bench" ] && packages+=(libbenchmark-dev liborocos-kdl-dev python3)
+# The CAN tests (label vcan): real SocketCAN on vcan0, inside User-Mode Linux where the host
+# kernel has no CAN (tests/vcan/), can-utils for candump/cangen/cansend.
+packages+=(user-mode-linux kmod can-utils iproute2)
+# bench/ (built in CI, run briefly; tools/bench.sh for the full run): Google Benchmark, Orocos
+# KDL as the comparison baseline, valgrind for the instruction counts.
+packages+=(libbenchmark-dev liborocos-kdl-dev valgrind)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

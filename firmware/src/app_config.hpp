@@ -14,6 +14,23 @@ struct SimDriveSettings {
   double quantum_rad = 0.0;   //!< measurement quantisation step; 0 = none
 };
 
+//! The CANopen CiA 402 drive (`--drive can`): ../shared/design/can-protocol.md's
+//! configurable values, defaults as the document gives them.
+struct CanDriveSettings {
+  int node_base = 1;                 //!< joint Ai is node node_base + i - 1
+  int max_missing_tpdo = 3;          //!< consecutive cycles without a drive's TPDO1 = bus fault
+  int heartbeat_period_ms = 100;     //!< 0x1017 written to every drive; also the controller's own period
+  double collect_deadline_s = 0.003; //!< TPDO collection after SYNC
+  double heartbeat_timeout_s = 0.3;  //!< a drive silent longer is lost
+  double boot_timeout_s = 2.0;       //!< start-up: wait this long for every drive's boot-up or heartbeat
+  double sdo_timeout_s = 0.2;        //!< start-up: per expedited SDO transfer
+  double enable_timeout_s = 1.0;     //!< start-up: CiA 402 power-up of each drive
+  //! q_rad = sign (counts - zero_offset) / counts_per_rad, per joint.
+  std::array<double, 6> counts_per_rad{1e6, 1e6, 1e6, 1e6, 1e6, 1e6};
+  std::array<double, 6> sign{1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
+  std::array<double, 6> zero_offset_counts{};
+};
+
 struct LoopSettings {
   int max_consecutive_overruns = 5;  //!< this many missed deadlines in a row -> safe stop
   int rt_priority = 50;              //!< SCHED_FIFO priority with --realtime (1..98)
@@ -35,6 +52,7 @@ struct StreamSettings {
 struct AppConfig {
   core::ControllerConfig controller = core::paper_default();
   SimDriveSettings sim_drive;
+  CanDriveSettings can_drive;
   LoopSettings loop;
   StreamSettings stream;
 };

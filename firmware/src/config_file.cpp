@@ -34,9 +34,10 @@ using nlohmann::json;
 static_assert(sizeof(core::RobotModel) == 528, "RobotModel changed: update visit_config() and identical()");
 static_assert(sizeof(core::IkParams) == 128, "IkParams changed: update visit_config() and identical()");
 static_assert(sizeof(SimDriveSettings) == 16, "SimDriveSettings changed: update visit_config() and identical()");
+static_assert(sizeof(CanDriveSettings) == 200, "CanDriveSettings changed: update visit_config() and identical()");
 static_assert(sizeof(LoopSettings) == 32, "LoopSettings changed: update visit_config() and identical()");
 static_assert(sizeof(StreamSettings) == 152, "StreamSettings changed: update visit_config() and identical()");
-static_assert(sizeof(AppConfig) == 864, "AppConfig changed: update visit_config() and identical()");
+static_assert(sizeof(AppConfig) == 1056, "AppConfig changed: update visit_config() and identical()");
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTwoPi = 2.0 * core::kPi;
@@ -132,6 +133,11 @@ constexpr Int kRtPriority{1, 98};
 constexpr Int kRingCapacity{64, std::int64_t{1} << 20, true};
 constexpr Int kAtLeastOne{1, INT_MAX};
 constexpr Int kPort{0, 65535};
+// Six consecutive node-IDs within 1..127, the controller's own 127 excluded.
+constexpr Int kNodeBase{1, 121};
+// A heartbeat faster than 10 ms is bus load, slower than 10 s no watchdog.
+constexpr Int kHeartbeatMs{10, 10000};
+constexpr Int kMissingTpdo{1, 100};
 
 std::string int_rule_text(const Int& r) {
   const std::string range = r.hi == INT_MAX ? cat(">= ", std::to_string(r.lo))
@@ -190,6 +196,7 @@ void visit_config(Cfg& c, V& v) {
   auto& m = c.controller.robot;
   auto& k = c.controller.ik;
   auto& d = c.sim_drive;
+  auto& cd = c.can_drive;
   auto& l = c.loop;
   auto& s = c.stream;
 
@@ -223,6 +230,20 @@ void visit_config(Cfg& c, V& v) {
   v.real("quantum_rad", d.quantum_rad, kNonNegative);
   v.end();
 
+  v.begin("can_drive");
+  v.integer("node_base", cd.node_base, kNodeBase);
+  v.integer("max_missing_tpdo", cd.max_missing_tpdo, kMissingTpdo);
+  v.integer("heartbeat_period_ms", cd.heartbeat_period_ms, kHeartbeatMs);
+  v.real("collect_deadline_s", cd.collect_deadline_s, kPositive);
+  v.real("heartbeat_timeout_s", cd.heartbeat_timeout_s, kPositive);
+  v.real("boot_timeout_s", cd.boot_timeout_s, kPositive);
+  v.real("sdo_timeout_s", cd.sdo_timeout_s, kPositive);
+  v.real("enable_timeout_s", cd.enable_timeout_s, kPositive);
+  v.numbers("counts_per_rad", cd.counts_per_rad.data(), Items::Joints, kPositive);
+  v.numbers("sign", cd.sign.data(), Items::Joints, kAnyFinite);
+  v.numbers("zero_offset_counts", cd.zero_offset_counts.data(), Items::Joints, kAnyFinite);
+  v.end();
+
   v.begin("loop");
   v.integer("max_consecutive_overruns", l.max_consecutive_overruns, kAtLeastOne);
   v.integer("rt_priority", l.rt_priority, kRtPriority);
@@ -242,7 +263,7 @@ void visit_config(Cfg& c, V& v) {
   v.end();
 }
 
-constexpr const char* kSections[] = {"robot", "ik", "sim_drive", "loop", "stream"};
+constexpr const char* kSections[] = {"robot", "ik", "sim_drive", "can_drive", "loop", "stream"};
 
 // ---------------------------------------------------------------- JSON text -> DOM
 
@@ -681,6 +702,32 @@ std::string cross_check(const AppConfig& c) {
                    cat("must be <= ", std::to_string(hal::kSimMaxDelayCycles), " cycles of ik.Ts_s = ",
                        number_text(max_delay), " s (the simulated drive's target history)"));
   }
+  const CanDriveSettings& cd = c.can_drive;
+  const double hb_period_s = 1e-3 * cd.heartbeat_period_ms;
+  if (!(cd.heartbeat_timeout_s > hb_period_s)) {
+    return key_msg("can_drive.heartbeat_timeout_s", number_text(cd.heartbeat_timeout_s),
+                   cat("must be > can_drive.heartbeat_period_ms = ", std::to_string(cd.heartbeat_period_ms),
+                       " ms (a drive would be lost between two of its heartbeats)"));
+  }
+  for (int i = 0; i < core::kJoints; ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    const std::string idx = std::to_string(i);
+    if (cd.sign[j] != 1.0 && cd.sign[j] != -1.0) {
+      return key_msg(cat("can_drive.sign[", idx, "]"), number_text(cd.sign[j]), "must be 1 or -1");
+    }
+    const double off = cd.zero_offset_counts[j];
+    if (!(off == std::floor(off) && std::fabs(off) <= 2147483647.0)) {
+      return key_msg(cat("can_drive.zero_offset_counts[", idx, "]"), number_text(off),
+                     "must be a whole number of counts within the int32 range");
+    }
+    // Every position within the joint's range must be representable in int32 counts.
+    const double reach = std::fabs(off) + cd.counts_per_rad[j] * std::max(std::fabs(m.q_min_rad(i)), std::fabs(m.q_max_rad(i)));
+    if (!(reach <= 2147483647.0)) {
+      return key_msg(cat("can_drive.counts_per_rad[", idx, "]"), number_text(cd.counts_per_rad[j]),
+                     cat("is too fine: joint A", std::to_string(i + 1),
+                         "'s range does not fit the int32 position of CiA 402 (", number_text(reach), " counts)"));
+    }
+  }
   return {};
 }
 
@@ -736,7 +783,7 @@ Outcome<AppConfig> parse_config(std::string_view text, std::string_view source) 
     const std::string& k = it.key();
     if (std::find_if(std::begin(kSections), std::end(kSections), [&k](const char* s) { return k == s; }) ==
         std::end(kSections)) {
-      return fail(cat(where, "key '", k, "' is not a known key, expected one of: robot, ik, sim_drive, loop, stream"));
+      return fail(cat(where, "key '", k, "' is not a known key, expected one of: robot, ik, sim_drive, can_drive, loop, stream"));
     }
   }
   AppConfig c;
@@ -786,6 +833,16 @@ bool identical(const AppConfig& a, const AppConfig& b) {
          same(ka.stop_alpha, kb.stop_alpha) && same(ka.stop_margin_rad, kb.stop_margin_rad) &&
          same(ka.R_min_m, kb.R_min_m) && same(ka.cos_pitch_min, kb.cos_pitch_min) &&
          same(a.sim_drive.delay_s, b.sim_drive.delay_s) && same(a.sim_drive.quantum_rad, b.sim_drive.quantum_rad) &&
+         a.can_drive.node_base == b.can_drive.node_base &&
+         a.can_drive.max_missing_tpdo == b.can_drive.max_missing_tpdo &&
+         a.can_drive.heartbeat_period_ms == b.can_drive.heartbeat_period_ms &&
+         same(a.can_drive.collect_deadline_s, b.can_drive.collect_deadline_s) &&
+         same(a.can_drive.heartbeat_timeout_s, b.can_drive.heartbeat_timeout_s) &&
+         same(a.can_drive.boot_timeout_s, b.can_drive.boot_timeout_s) &&
+         same(a.can_drive.sdo_timeout_s, b.can_drive.sdo_timeout_s) &&
+         same(a.can_drive.enable_timeout_s, b.can_drive.enable_timeout_s) &&
+         same(a.can_drive.counts_per_rad, b.can_drive.counts_per_rad) && same(a.can_drive.sign, b.can_drive.sign) &&
+         same(a.can_drive.zero_offset_counts, b.can_drive.zero_offset_counts) &&
          a.loop.max_consecutive_overruns == b.loop.max_consecutive_overruns &&
          a.loop.rt_priority == b.loop.rt_priority && a.loop.cpu == b.loop.cpu &&
          a.loop.log_ring_capacity == b.loop.log_ring_capacity &&

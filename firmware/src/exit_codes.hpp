@@ -12,5 +12,6 @@ inline constexpr int kExitStreamTimeout = 4;   //!< the live reference stream st
 inline constexpr int kExitStartTimeout = 5;    //!< the live reference stream never started
 inline constexpr int kExitOverruns = 6;        //!< too many consecutive missed deadlines (brought to rest first)
 inline constexpr int kExitRealtimeSetup = 7;   //!< a mandatory real-time setting could not be applied
+inline constexpr int kExitDriveStartup = 8;    //!< the drive's start-up failed (CAN: node and step named): nothing moved
 
 }  // namespace cms::app

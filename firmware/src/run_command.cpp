@@ -27,7 +27,7 @@ namespace {
 
 constexpr OptionSpec kOptions[] = {
     {"--udp", "[ADDR:]PORT"},    {"--config", "FILE.json"},
-    {"--drive", "KIND"},         {"--scenario", "NAME"},   {"--reference", "FILE.csv"}, {"--duration", "S"},
+    {"--drive", "KIND"},         {"--iface", "IFACE"},     {"--scenario", "NAME"},   {"--reference", "FILE.csv"}, {"--duration", "S"},
     {"--delay", "S"},            {"--log", "FILE.csv"},    {"--summary", "FILE.json"},  {"--realtime", ""},
     {"--realtime-required", ""}, {"--priority", "N"},      {"--cpu", "N"},              {"--max-overruns", "N"},
     {"--no-compensation", ""},   {"--quiet", ""},          {"--help", ""},
@@ -95,11 +95,16 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
     const std::string_view value = opt.value;
 
     if (name == "--drive") {
-      if (value == "can") {
-        return usage_error("--drive can is not available yet (the CAN CiA 402 drive comes later), expected --drive sim");
+      if (value != "sim" && value != "can") {
+        return usage_error(cat("--drive '", value, "' is not a drive, expected sim or can"));
       }
-      if (value != "sim") return usage_error(cat("--drive '", value, "' is not a drive, expected sim"));
       o.drive = std::string(value);
+    } else if (name == "--iface") {
+      // IFNAMSIZ is 16 including the NUL.
+      if (value.empty() || value.size() > 15) {
+        return usage_error(cat("--iface '", value, "' is not an interface name, expected e.g. can0 or vcan0 (1..15 characters)"));
+      }
+      o.iface = std::string(value);
     } else if (name == "--config") {
       if (value.empty()) return usage_error("--config needs a file name, expected --config FILE.json");
       o.config_file = std::string(value);
@@ -156,7 +161,12 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
     }
   }
   if (o.help) return o;
-  if (!o.drive) return usage_error("--drive is required, expected --drive sim");
+  if (!o.drive) return usage_error("--drive is required, expected --drive sim or --drive can --iface IFACE");
+  if (*o.drive == "can" && !o.iface) return usage_error("--drive can needs --iface IFACE, e.g. --iface can0");
+  if (*o.drive != "can" && o.iface) return usage_error("--iface applies only with --drive can");
+  if (*o.drive == "can" && o.delay_s) {
+    return usage_error("--delay sets the simulated drive's plant delay; with --drive can the robot has its own");
+  }
   if (o.scenario && o.reference) {
     return usage_error("--scenario and --reference are mutually exclusive, expected one of them");
   }
@@ -179,7 +189,8 @@ std::string run_help() {
   const LoopSettings& loop = app.loop;
   const Scenario* def = find_scenario(kDefaultScenario);
   std::string h;
-  h += "Usage: cms-ik run --drive sim [options]\n\n";
+  h += "Usage: cms-ik run --drive sim [options]\n";
+  h += "       cms-ik run --drive can --iface IFACE [options]\n\n";
   h += cat("Runs the IK in real time: one cycle every Ts = ", fmt("%g", cfg.ik.Ts_s * 1e3),
            " ms on absolute deadlines (CLOCK_MONOTONIC), per cycle\n");
   h += "read the drive -> sample the reference -> IK step -> write the next position target\n";
@@ -197,7 +208,14 @@ std::string run_help() {
   h += help_line("--drive",
                  "required. sim: the in-process simulated robot (delayed, interpolated execution\n"
                  "of the targets, refuses targets beyond the joint limits or qd_max).\n"
-                 "can (CiA 402 over CAN) is not available yet.");
+                 "can: six CANopen CiA 402 drives in cyclic synchronous position mode on\n"
+                 "--iface (shared/design/can-protocol.md, docs/can-protocol.md): start-up (boot-up,\n"
+                 "SDO configuration, power state machine with target = actual), then per cycle SYNC,\n"
+                 "TPDO1 collection, IK, RPDO1. A start-up failure names node and step (exit 8,\n"
+                 "nothing moved); a fault in motion (EMCY, fault statusword, heartbeat lost, bus-off,\n"
+                 "missing TPDOs) sends quick stop and names node and cause (exit 3). Timeouts, node-IDs\n"
+                 "and position units: the can_drive section of --config");
+  h += help_line("--iface", "SocketCAN interface of --drive can, e.g. can0 or vcan0");
   h += help_line("--delay", cat("plant delay of the simulated drive in s, >= 0 and <= ", fmt("%g", max_delay_s()),
                                 "\n(default: ", fmt("%g", app.sim_drive.delay_s),
                                 " s, the paper's; 0 = the ideal integrator, as cms-ik simulate)"));
@@ -243,7 +261,9 @@ std::string run_help() {
                  "(bit i-1 = joint i measured; unmeasured joints are nan and the cycle brakes),\n"
                  "ref_state (0 waiting, 1 streaming, 2 holding, 3 timed out, 4 never started),\n"
                  "stop_phase (0 following, 1 the IK's safe stop, 2 joint brake: u is the brake,\n"
-                 "the other columns the IK's for that pose)");
+                 "the other columns the IK's for that pose), meas_predicted_mask (CAN: joints whose\n"
+                 "TPDO was missing, reported at their last target), bus_tx_frames, bus_rx_frames,\n"
+                 "bus_dropped_frames, bus_error_frames (cumulative; 0 with --drive sim)");
   h += help_line("--summary",
                  "run summary (default: cms-ik-run-summary.json): the simulator's fields plus\n"
                  "wake_latency_us, overruns, loop, safe_stop, drive, reference_input, realtime");
@@ -255,7 +275,8 @@ std::string run_help() {
   h += "on stderr, nothing moved); 3 the drive faulted (no further targets, reason on stderr);\n";
   h += "4 the --udp stream stopped (brought to rest first); 5 the --udp stream never started;\n";
   h += "6 too many consecutive overruns (brought to rest first); 7 a --realtime-required step failed\n";
-  h += "(nothing moved).\n";
+  h += "(nothing moved); 8 the drive's start-up failed (--drive can: node and step on stderr, nothing\n";
+  h += "moved).\n";
   return h;
 }
 

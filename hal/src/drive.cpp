@@ -14,6 +14,8 @@ const char* to_string(DriveFault f) noexcept {
     case DriveFault::NotEnabled: return "not_enabled";
     case DriveFault::Communication: return "communication";
     case DriveFault::InvalidConfig: return "invalid_config";
+    case DriveFault::StartupFailed: return "startup_failed";
+    case DriveFault::DriveReported: return "drive_reported";
   }
   return "unknown";
 }

@@ -1,3 +1,9 @@
 # Tests of the HAL backends (label: unit); included from tests/CMakeLists.txt,
 # so source paths are relative to tests/.
 cms_add_test(NAME test_sim_drive LABEL unit SOURCES hal/test_sim_drive.cpp LIBS cms::hal)
+# CANopen master (issue #4): frames byte for byte, CiA 402, CanDrive on a loopback medium
+# against six scripted drives. alloc_counter.cpp replaces the global allocator: own executable.
+cms_add_test(NAME test_canopen_protocol LABEL unit SOURCES hal/test_canopen_protocol.cpp LIBS cms::hal)
+cms_add_test(NAME test_cia402 LABEL unit SOURCES hal/test_cia402.cpp LIBS cms::hal)
+cms_add_test(NAME test_can_drive LABEL unit
+             SOURCES hal/test_can_drive.cpp hal/support_fake_drives.cpp support/alloc_counter.cpp LIBS cms::hal)

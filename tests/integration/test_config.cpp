@@ -156,7 +156,20 @@ TEST_CASE("the built-in dump is paper_default() field by field") {
   CHECK(same_number(s.at("stream_timeout_s"), a.stream.stream_timeout_s));
   CHECK(same_number(s.at("start_timeout_s"), a.stream.start_timeout_s));
   CHECK(s.size() == 6);
-  CHECK(j.size() == 5);
+  const json& cd = j.at("can_drive");
+  CHECK(cd.at("node_base") == a.can_drive.node_base);
+  CHECK(cd.at("max_missing_tpdo") == a.can_drive.max_missing_tpdo);
+  CHECK(cd.at("heartbeat_period_ms") == a.can_drive.heartbeat_period_ms);
+  CHECK(same_number(cd.at("collect_deadline_s"), a.can_drive.collect_deadline_s));
+  CHECK(same_number(cd.at("heartbeat_timeout_s"), a.can_drive.heartbeat_timeout_s));
+  CHECK(same_number(cd.at("boot_timeout_s"), a.can_drive.boot_timeout_s));
+  CHECK(same_number(cd.at("sdo_timeout_s"), a.can_drive.sdo_timeout_s));
+  CHECK(same_number(cd.at("enable_timeout_s"), a.can_drive.enable_timeout_s));
+  CHECK(cd.at("counts_per_rad").size() == 6);
+  CHECK(cd.at("sign").size() == 6);
+  CHECK(cd.at("zero_offset_counts").size() == 6);
+  CHECK(cd.size() == 11);
+  CHECK(j.size() == 6);
 
   const cms::app::Outcome<AppConfig> back = cms::app::parse_config(cms::app::dump_config(AppConfig{}), "dump");
   REQUIRE_MESSAGE(static_cast<bool>(back), back.error());
@@ -247,7 +260,7 @@ TEST_CASE("rejected: malformed JSON with line and column") {
 
 TEST_CASE("rejected: not an object at the top - unknown keys (typos) - duplicate keys") {
   refuses("[1, 2]", {"the top level is [1,2]", "expected an object"});
-  refuses(R"({"iks": {}})", {"key 'iks' is not a known key", "robot, ik, sim_drive, loop, stream"});
+  refuses(R"({"iks": {}})", {"key 'iks' is not a known key", "robot, ik, sim_drive, can_drive, loop, stream"});
   refuses(with("ik", "epsilom", "0.2"), {"key 'ik.epsilom' is not a known key", "epsilon", "lambda_max"});
   refuses(with("loop", "rt_prio", "50"), {"key 'loop.rt_prio' is not a known key", "rt_priority"});
   refuses(R"({"ik": {"epsilon": 0.2, "epsilon": 0.3}})", {"key 'ik.epsilon' appears more than once"});
@@ -369,6 +382,13 @@ TEST_CASE("rejected: a task split other than the paper's") {
 }
 
 TEST_CASE("rejected: simulated drive delay outside 0..1 s or beyond its history and quantum < 0") {
+  refuses(with("can_drive", "sign", "[1, 1, -2, 1, 1, 1]"), {"key 'can_drive.sign[2]' = -2: must be 1 or -1"});
+  refuses(with("can_drive", "zero_offset_counts", "[0, 0.5, 0, 0, 0, 0]"),
+          {"key 'can_drive.zero_offset_counts[1]' = 0.5: must be a whole number of counts"});
+  refuses(with("can_drive", "counts_per_rad", "[1e12, 1e6, 1e6, 1e6, 1e6, 1e6]"),
+          {"key 'can_drive.counts_per_rad[0]' = 1e+12: is too fine"});
+  refuses(with("can_drive", "node_base", "122"), {"key 'can_drive.node_base' = 122"});
+  refuses(with("can_drive", "heartbeat_timeout_s", "0.05"), {"key 'can_drive.heartbeat_timeout_s' = 0.05: must be >"});
   refuses(with("sim_drive", "delay_s", "-0.01"), {"key 'sim_drive.delay_s' = -0.01: must be in [0, 1]"});
   refuses(with("sim_drive", "delay_s", "1.5"), {"key 'sim_drive.delay_s' = 1.5: must be in [0, 1]"});
   refuses(R"({"ik": {"Ts_s": 0.001}, "sim_drive": {"delay_s": 0.2}})",

@@ -269,8 +269,10 @@ TEST_CASE("bad command lines: exit 2, one line on stderr, nothing moves, nothing
   const std::string missing = dir.file("missing.csv");
   const std::vector<Case> cases = {
       {{"run"}, "--drive is required, expected --drive sim"},
-      {{"run", "--drive", "can"}, "--drive can is not available yet"},
-      {{"run", "--drive", "ethercat"}, "--drive 'ethercat' is not a drive, expected sim"},
+      {{"run", "--drive", "can"}, "--drive can needs --iface IFACE"},
+      {{"run", "--drive", "sim", "--iface", "can0"}, "--iface applies only with --drive can"},
+      {{"run", "--drive", "can", "--iface", "vcan0", "--delay", "0"}, "--delay sets the simulated drive's plant delay"},
+      {{"run", "--drive", "ethercat"}, "--drive 'ethercat' is not a drive, expected sim or can"},
       {{"run", "--drive", "sim", "--priority", "10"}, "--priority applies only with --realtime"},
       {{"run", "--drive", "sim", "--cpu", "0"}, "--cpu applies only with --realtime"},
       {{"run", "--drive", "sim", "--realtime", "--priority", "99"}, "--priority '99' is not valid"},

@@ -44,6 +44,12 @@ struct CycleRecord {
   std::int32_t lock_passes = 0;
   core::JointMask locked = 0;
   core::JointMask meas_valid = 0;
+  core::JointMask meas_predicted = 0;  //!< subset of meas_valid: the drive's prediction (CAN TPDO missing)
+  // The drive's bus counters after this cycle (cumulative; 0 without a bus).
+  std::uint32_t bus_tx_frames = 0;
+  std::uint32_t bus_rx_frames = 0;
+  std::uint32_t bus_dropped_frames = 0;
+  std::uint32_t bus_error_frames = 0;
   core::ScaleCase scale_case = core::ScaleCase::Inside;
   hal::DriveFault drive_fault = hal::DriveFault::None;
   StreamState ref_state = StreamState::Streaming;

@@ -56,7 +56,8 @@ std::vector<std::string> rt_log_columns() {
   std::vector<std::string> c;
   for (int i = 1; i <= core::kJoints; ++i) c.push_back(cat("target", std::to_string(i), "_rad"));
   for (const char* n : {"wake_latency_us", "compute_us", "overrun", "skipped_periods", "drive_fault", "meas_valid_mask",
-                        "ref_state", "stop_phase"}) {
+                        "ref_state", "stop_phase", "meas_predicted_mask", "bus_tx_frames", "bus_rx_frames",
+                        "bus_dropped_frames", "bus_error_frames"}) {
     c.emplace_back(n);
   }
   return c;
@@ -96,6 +97,11 @@ void LogDrain::consume(const CycleRecord& r) {
     add_count(extra_, r.meas_valid);
     add_count(extra_, static_cast<unsigned long>(r.ref_state));
     add_count(extra_, static_cast<unsigned long>(r.phase));
+    add_count(extra_, r.meas_predicted);
+    add_count(extra_, r.bus_tx_frames);
+    add_count(extra_, r.bus_rx_frames);
+    add_count(extra_, r.bus_dropped_frames);
+    add_count(extra_, r.bus_error_frames);
     extra_.pop_back();
     log_->write(LogRow{r.t_s, to_vec(r.q_meas_rad), o.u_rad_s, o.diag}, extra_);
   }

@@ -14,6 +14,16 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kNsPerS = 1e9;
 
+std::uint32_t low32(std::uint64_t v) noexcept { return static_cast<std::uint32_t>(v); }
+
+//! The bus counters as the log carries them (32-bit, wrapping after 4e9 frames: weeks).
+void record_bus(const hal::DriveStats& s, CycleRecord& rec) noexcept {
+  rec.bus_tx_frames = low32(s.bus_frames_sent);
+  rec.bus_rx_frames = low32(s.bus_frames_received);
+  rec.bus_dropped_frames = low32(s.bus_frames_dropped);
+  rec.bus_error_frames = low32(s.bus_error_frames);
+}
+
 }  // namespace
 
 const char* to_string(ExitReason r) noexcept {
@@ -128,6 +138,7 @@ void RtLoop::work(CycleRecord& rec) noexcept {
     return;
   }
   rec.meas_valid = m.valid;
+  rec.meas_predicted = m.predicted;
   // An unmeasured joint is NaN whatever the backend left there, so the core's
   // measurement rejection applies: the cycle brakes toward rest within qdd_max
   // on its own estimate. Holding the old value instead would feed the CLIK a
@@ -232,7 +243,8 @@ void RtLoop::advance_deadline(CycleRecord& rec, std::int64_t now_ns) noexcept {
   }
 }
 
-void RtLoop::push(const CycleRecord& rec) noexcept {
+void RtLoop::push(CycleRecord& rec) noexcept {
+  record_bus(w_.drive->stats(), rec);
   if (!w_.ring->try_push(rec)) ++out_.counters.dropped_records;  // never block the cycle
 }
 

@@ -108,7 +108,7 @@ class RtLoop {
   void end_run(ExitReason why) noexcept;
   //! The cycle's work from the read to the written target; fills `rec`.
   void work(CycleRecord& rec) noexcept;
-  void push(const CycleRecord& rec) noexcept;
+  void push(CycleRecord& rec) noexcept;  //!< adds the drive's bus counters
   void advance_deadline(CycleRecord& rec, std::int64_t now_ns) noexcept;
 
   LoopWiring w_;

@@ -86,6 +86,7 @@ int exit_code_for(const LoopOutcome& o) {
     case ExitReason::StreamTimeout: return kExitStreamTimeout;
     case ExitReason::StartTimeout: return kExitStartTimeout;
     case ExitReason::DriveFault:
+      return o.fault.code == hal::DriveFault::StartupFailed ? kExitDriveStartup : kExitDriveFault;
     case ExitReason::NoStartPosition: return kExitDriveFault;
   }
   return kExitRunFailed;
@@ -107,15 +108,40 @@ std::vector<std::pair<std::string, std::string>> rt_summary_fields(const RtRepor
   f.emplace_back("safe_stop", cat("{\"cycles\": ", jcount(c.stop_cycles), ", \"brake_cycles\": ", jcount(c.brake_cycles),
                                   ", \"at_rest\": ", jbool(o.stopped_at_rest),
                                   ", \"timed_out\": ", jbool(o.stop_timed_out), "}"));
-  f.emplace_back("drive", cat("{\"kind\": \"sim\", \"delay_s\": ", jnum(r.drive_delay_s), ", \"quantum_rad\": ",
-                              jnum(r.drive_quantum_rad), ", \"disabled\": ", jbool(o.drive_disabled),
+  const std::string kind = r.can ? cat("\"kind\": \"can\", \"iface\": ", jstr(r.can->iface))
+                                 : cat("\"kind\": \"sim\", \"delay_s\": ", jnum(r.drive_delay_s), ", \"quantum_rad\": ",
+                                       jnum(r.drive_quantum_rad));
+  f.emplace_back("drive", cat("{", kind, ", \"disabled\": ", jbool(o.drive_disabled),
                               ", \"reads\": ", jcount(ds.reads), ", \"writes\": ", jcount(ds.writes),
                               ", \"missing_measurements\": ", jcount(ds.missing_measurements),
                               ", \"would_block\": ", jcount(ds.would_block),
                               ", \"protection_faults\": ", jcount(ds.protection_faults),
                               ", \"errors\": ", jcount(ds.errors), ", \"fault\": ", jstr(hal::to_string(o.fault.code)),
                               ", \"fault_joint\": ", std::to_string(o.fault.joint),
-                              ", \"fault_reason\": ", jstr(o.fault.reason.data()), "}"));
+                              ", \"fault_reason\": ", jstr(o.fault.reason.data()),
+                              ", \"predicted_measurements\": ", jcount(ds.predicted_measurements), "}"));
+  if (r.can) {
+    const hal::canopen::CanMasterStats& m = r.can->master;
+    const hal::CanBusStats& b = r.can->bus;
+    std::string missing = "[";
+    for (std::size_t i = 0; i < m.tpdo_missing.size(); ++i) missing += cat(i > 0 ? ", " : "", jcount(m.tpdo_missing[i]));
+    f.emplace_back("can", cat("{\"iface\": ", jstr(r.can->iface), ", \"fault_node\": ", std::to_string(r.can->fault_node),
+                              ", \"syncs_sent\": ", jcount(m.syncs_sent), ", \"rpdos_sent\": ", jcount(m.rpdos_sent),
+                              ", \"tpdos_received\": ", jcount(m.tpdos_received), ", \"tpdos_late\": ", jcount(m.tpdos_late),
+                              ", \"tpdo_missing\": ", missing, "]",
+                              ", \"heartbeats_sent\": ", jcount(m.heartbeats_sent),
+                              ", \"heartbeats_received\": ", jcount(m.heartbeats_received),
+                              ", \"emcy_received\": ", jcount(m.emcy_received),
+                              ", \"unexpected_frames\": ", jcount(m.unexpected_frames),
+                              ", \"tx_retries\": ", jcount(m.tx_retries),
+                              ", \"bus\": {\"frames_sent\": ", jcount(b.frames_sent),
+                              ", \"frames_received\": ", jcount(b.frames_received),
+                              ", \"tx_would_block\": ", jcount(b.tx_would_block), ", \"tx_errors\": ", jcount(b.tx_errors),
+                              ", \"rx_dropped\": ", jcount(b.rx_dropped), ", \"error_frames\": ", jcount(b.error_frames),
+                              ", \"bus_off_events\": ", jcount(b.bus_off_events),
+                              ", \"controller_problems\": ", jcount(b.controller_problems),
+                              ", \"tx_timeouts\": ", jcount(b.tx_timeouts), "}}"));
+  }
   std::string counters = "{";
   for (std::size_t i = 0; i < r.reference_counters.count; ++i) {
     counters += cat(i > 0 ? ", " : "", jstr(r.reference_counters.names[i]), ": ",
@@ -152,8 +178,24 @@ void print_rt_summary(const RtReport& r, std::FILE* out) {
                o.stopped_at_rest ? "at rest" : (o.stop_timed_out ? "timed out" : "not reached"),
                o.drive_disabled ? "disabled" : "still enabled");
   const hal::DriveStats& ds = o.drive_stats;
-  std::fprintf(out, "  sim drive (delay %.3f s): %llu writes, %llu protection faults, %llu errors%s%s\n",
-               r.drive_delay_s, static_cast<unsigned long long>(ds.writes),
+  if (r.can) {
+    const hal::canopen::CanMasterStats& m = r.can->master;
+    const hal::CanBusStats& b = r.can->bus;
+    std::uint64_t missing = 0;
+    for (const std::uint64_t v : m.tpdo_missing) missing += v;
+    std::fprintf(out,
+                 "  CAN %s: %llu SYNC, %llu RPDO1, %llu TPDO1 (%llu missing, %llu late), %llu EMCY; bus %llu frames "
+                 "sent, %llu received, %llu TX full, %llu dropped on receive, %llu error frames (%llu bus-off)\n",
+                 r.can->iface.c_str(), static_cast<unsigned long long>(m.syncs_sent),
+                 static_cast<unsigned long long>(m.rpdos_sent), static_cast<unsigned long long>(m.tpdos_received),
+                 static_cast<unsigned long long>(missing), static_cast<unsigned long long>(m.tpdos_late),
+                 static_cast<unsigned long long>(m.emcy_received), static_cast<unsigned long long>(b.frames_sent),
+                 static_cast<unsigned long long>(b.frames_received), static_cast<unsigned long long>(b.tx_would_block),
+                 static_cast<unsigned long long>(b.rx_dropped), static_cast<unsigned long long>(b.error_frames),
+                 static_cast<unsigned long long>(b.bus_off_events));
+  }
+  std::fprintf(out, "  %s drive%s: %llu writes, %llu protection faults, %llu errors%s%s\n", r.can ? "CAN" : "sim",
+               r.can ? "" : cat(" (delay ", jnum(r.drive_delay_s), " s)").c_str(), static_cast<unsigned long long>(ds.writes),
                static_cast<unsigned long long>(ds.protection_faults), static_cast<unsigned long long>(ds.errors),
                o.fault.code == hal::DriveFault::None ? "" : "; fault: ",
                o.fault.code == hal::DriveFault::None ? "" : o.fault.reason.data());

@@ -7,12 +7,24 @@
 #include "rt/rt_loop.hpp"
 #include "run_summary.hpp"
 
+#include "cms/hal/can/can_bus.hpp"
+#include "cms/hal/canopen/can_drive.hpp"
+
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace cms::app {
+
+//! What a --drive can run adds: the interface, the master's and the bus's counters.
+struct CanReport {
+  std::string iface;
+  hal::canopen::CanMasterStats master;
+  hal::CanBusStats bus;
+  std::uint8_t fault_node = 0;
+};
 
 struct RtReport {
   LoopOutcome loop;
@@ -24,6 +36,7 @@ struct RtReport {
   int max_consecutive_overruns = 0;
   double drive_delay_s = 0.0;  //!< SimDrive plant delay
   double drive_quantum_rad = 0.0;
+  std::optional<CanReport> can;  //!< --drive can only
   std::string reference_kind;
   ReferenceCounters reference_counters;
 };

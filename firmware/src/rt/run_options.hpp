@@ -8,7 +8,8 @@
 namespace cms::app {
 
 struct RunOptions {
-  std::optional<std::string> drive;      //!< required: "sim" (the CAN drive comes later)
+  std::optional<std::string> drive;      //!< required: "sim" or "can"
+  std::optional<std::string> iface;      //!< --iface: the SocketCAN interface of --drive can
   std::optional<std::string> config_file;  //!< --config FILE.json; none: the built-in configuration
   std::optional<std::string> scenario;   //!< none given and no other source: the default scenario
   std::optional<std::string> reference;  //!< --reference FILE.csv

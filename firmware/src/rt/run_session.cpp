@@ -12,6 +12,9 @@
 #include "simulate.hpp"
 #include "text_cat.hpp"
 
+#include "cms/hal/can/mono_clock.hpp"
+#include "cms/hal/can/socketcan_bus.hpp"
+#include "cms/hal/canopen/can_drive.hpp"
 #include "cms/hal/sim_drive.hpp"
 
 #include <cerrno>
@@ -65,6 +68,9 @@ std::string outcome_message(const LoopOutcome& out, const std::string& reason) {
     case ExitReason::Signal:
       return out.stop_timed_out ? cat("cms-ik run: ", reason) : std::string();
     case ExitReason::DriveFault:
+      if (out.fault.code == hal::DriveFault::StartupFailed) {
+        return cat("cms-ik run: drive start-up failed, nothing moved: ", out.fault.reason.data());
+      }
       return cat("cms-ik run: drive fault, no further targets sent, drive disabled: ", hal::to_string(out.fault.code),
                  ": ", out.fault.reason.data());
     default:
@@ -72,10 +78,64 @@ std::string outcome_message(const LoopOutcome& out, const std::string& reason) {
   }
 }
 
+//! The CAN drive's configuration from the file's can_drive section and the controller's limits.
+hal::canopen::CanDriveConfig can_drive_config(const AppConfig& cfg) {
+  const core::ControllerConfig& ctl = cfg.controller;
+  const CanDriveSettings& s = cfg.can_drive;
+  const auto ns = [](double sec) { return static_cast<std::int64_t>(std::llround(sec * 1e9)); };
+  hal::canopen::CanDriveConfig c;
+  c.Ts_s = ctl.ik.Ts_s;
+  c.node_base = static_cast<std::uint8_t>(s.node_base);
+  for (std::size_t i = 0; i < c.units.size(); ++i) {
+    c.units[i].sign = s.sign[i] < 0.0 ? -1 : 1;
+    c.units[i].zero_offset_counts = static_cast<std::int64_t>(s.zero_offset_counts[i]);
+    c.units[i].counts_per_rad = s.counts_per_rad[i];
+  }
+  c.limits = hal::sim_drive_limits(ctl.robot);
+  c.boot_timeout_ns = ns(s.boot_timeout_s);
+  c.sdo_timeout_ns = ns(s.sdo_timeout_s);
+  c.enable_timeout_ns = ns(s.enable_timeout_s);
+  c.collect_deadline_ns = ns(s.collect_deadline_s);
+  c.heartbeat_period_ms = static_cast<std::uint16_t>(s.heartbeat_period_ms);
+  c.heartbeat_timeout_ns = ns(s.heartbeat_timeout_s);
+  c.max_missing_tpdo = s.max_missing_tpdo;
+  return c;
+}
+
+//! The drive of the run, behind the Drive interface, with what it needs kept alive.
+struct RunDrive {
+  std::unique_ptr<hal::SimDrive> sim;
+  std::unique_ptr<hal::SteadyMonoClock> clock;
+  std::unique_ptr<hal::SocketCanBus> bus;
+  std::unique_ptr<hal::canopen::CanDrive> can;
+  hal::Drive* drive() const { return sim ? static_cast<hal::Drive*>(sim.get()) : can.get(); }
+};
+
+Outcome<Done> open_can(const RunOptions& o, const AppConfig& cfg, RunDrive& d) {
+  // The TPDOs must be in before the IK runs and the RPDOs out before the next SYNC (checked
+  // here, not in the file's validation: a 1 ms Ts is fine for the simulated drive).
+  const double Ts = cfg.controller.ik.Ts_s;
+  if (!(cfg.can_drive.collect_deadline_s < 0.5 * Ts)) {
+    return fail(cat("key 'can_drive.collect_deadline_s' = ", std::to_string(cfg.can_drive.collect_deadline_s),
+                    " s must be < half of ik.Ts_s = ", std::to_string(0.5 * Ts),
+                    " s with --drive can (the IK and the RPDOs follow in the same cycle)"));
+  }
+  d.clock = std::make_unique<hal::SteadyMonoClock>();
+  d.bus = std::make_unique<hal::SocketCanBus>(*d.clock);
+  std::uint32_t ids[64];
+  const std::size_t n = hal::canopen::master_cob_ids(static_cast<std::uint8_t>(cfg.can_drive.node_base), ids, 64);
+  char why[256];
+  if (!d.bus->open(o.iface->c_str(), ids, n, why, sizeof why)) return fail(cat("--drive can: ", why));
+  d.can = std::make_unique<hal::canopen::CanDrive>(*d.bus, *d.clock, can_drive_config(cfg));
+  return Done{};
+}
+
 }  // namespace
 
 RunResult run_session(const RunOptions& o, std::FILE* warn) {
-  if (!o.drive || *o.drive != "sim") return usage("--drive sim is required (the only drive available)");
+  if (!o.drive || (*o.drive != "sim" && *o.drive != "can")) return usage("--drive sim or --drive can is required");
+  const bool can = *o.drive == "can";
+  if (can && !o.iface) return usage("--drive can needs --iface IFACE");
   Outcome<AppConfig> configured = config_from(o);
   if (!configured) return usage(configured.error());
   const AppConfig cfg = configured.value();
@@ -129,7 +189,16 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
 
   // Everything the loop touches, built now (after mlockall, so it is locked too).
   auto ring = std::make_unique<LogRing>();
-  auto drive = std::make_unique<hal::SimDrive>(dc);
+  RunDrive drive;
+  if (can) {
+    if (Outcome<Done> opened = open_can(o, cfg, drive); !opened) {
+      RunResult r;
+      r.command = CommandResult{kExitDriveStartup, cat("cms-ik run: ", opened.error(), "; nothing moved"), std::nullopt};
+      return r;
+    }
+  } else {
+    drive.sim = std::make_unique<hal::SimDrive>(dc);
+  }
   PosixClock clock;
   RunLogWriter log;
   if (Outcome<Done> opened = log.open(o.log_file, rt_log_columns()); !opened) return usage(opened.error());
@@ -142,7 +211,7 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
   wiring.controller = &ctl;
   wiring.settings = cfg.loop;
   wiring.run_cycles = run_cycles;
-  wiring.drive = drive.get();
+  wiring.drive = drive.drive();
   wiring.reference = ref.cycle.get();
   wiring.clock = &clock;
   wiring.ring = ring.get();
@@ -165,6 +234,13 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
   rep.max_consecutive_overruns = cfg.loop.max_consecutive_overruns;
   rep.drive_delay_s = dc.delay_s;
   rep.drive_quantum_rad = dc.quantum_rad;
+  if (can) {
+    CanReport& cr = rep.can.emplace();
+    cr.iface = *o.iface;
+    cr.master = drive.can->master_stats();
+    cr.bus = drive.can->bus_stats();
+    cr.fault_node = drive.can->fault_node();
+  }
   rep.reference_kind = ref.kind;
   ref.cycle->counters(rep.reference_counters);
 

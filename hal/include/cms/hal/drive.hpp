@@ -21,6 +21,9 @@ enum class IoResult : std::int8_t { Ok = 1, WouldBlock = 0, Error = -1 };
 struct JointMeasurement {
   core::Vec6 q_rad = core::Vec6::Zero();
   core::JointMask valid = 0;  //!< bit i = joint i+1 measured this cycle
+  //! Subset of `valid`: joints whose value is the backend's prediction (a CAN
+  //! drive whose TPDO was missing reports its last target, protocol step 2).
+  core::JointMask predicted = 0;
   std::uint64_t cycle = 0;    //!< k: cycles since enable()
 };
 
@@ -34,6 +37,8 @@ enum class DriveFault : std::uint8_t {
   NotEnabled,         //!< read/write before enable(), or write after disable()
   Communication,      //!< fieldbus lost (heartbeat, PDO timeout, bus-off)
   InvalidConfig,      //!< the backend was constructed with a configuration it rejects
+  StartupFailed,      //!< the fieldbus start-up did not complete (node and step in the reason)
+  DriveReported,      //!< the drive itself reported a fault (EMCY, fault statusword)
 };
 
 //! Short stable name ("target_beyond_limit", ...) for logs; "unknown" otherwise.
@@ -60,6 +65,13 @@ struct DriveStats {
   std::uint64_t would_block = 0;           //!< reads with no joint valid at all
   std::uint64_t protection_faults = 0;     //!< targets refused by limit/speed/finite checks
   std::uint64_t errors = 0;                //!< calls answered Error (any cause)
+  std::uint64_t predicted_measurements = 0; //!< joint values reported as predictions (see JointMeasurement)
+  // Fieldbus counters (0 for a drive without a bus), cumulative since construction.
+  std::uint64_t bus_frames_sent = 0;
+  std::uint64_t bus_frames_received = 0;
+  std::uint64_t bus_frames_dropped = 0;    //!< lost on receive (kernel overflow) or never sent (TX full)
+  std::uint64_t bus_error_frames = 0;
+  std::uint64_t bus_off_events = 0;
 };
 
 //! Cycle contract (one control period Ts per cycle k, t_k = k Ts):

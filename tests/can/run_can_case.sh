@@ -1,0 +1,132 @@
+#!/usr/bin/env bash
+# One end-to-end CAN case on vcan0: cms-host-sim (the six drives) and cms-ik run --drive can,
+# with a candump -L trace of the wire kept as an artifact, then the case's checks.
+# Runs where vcan0 exists (tests/vcan/vcan-env.sh run puts it inside User-Mode Linux if needed).
+#
+# run_can_case.sh --out DIR --cms-ik EXE --host-sim EXE --expect-exit N [--expect-msg TEXT]...
+#   [--sim-args "ARGS"] [--run-args "ARGS"] [--trace "CHECK ARGS"] [--compare LOG [--compare-until S]]
+#   [--replay EXE --replay-args "ARGS"] [--kill-host-sim-at S] [--noise] [--expect-summary PY_EXPR]...
+set -uo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+iface=vcan0
+out="" cms_ik="" host_sim="" expect_exit="" sim_args="" run_args="" trace_args="" compare="" compare_until=""
+kill_at="" noise=0 replay="" replay_args=""
+msgs=() summary_checks=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --out) out="$2"; shift 2 ;;
+    --cms-ik) cms_ik="$2"; shift 2 ;;
+    --host-sim) host_sim="$2"; shift 2 ;;
+    --expect-exit) expect_exit="$2"; shift 2 ;;
+    --expect-msg) msgs+=("$2"); shift 2 ;;
+    --sim-args) sim_args="$2"; shift 2 ;;
+    --run-args) run_args="$2"; shift 2 ;;
+    --trace) trace_args="$2"; shift 2 ;;
+    --compare) compare="$2"; shift 2 ;;
+    --compare-until) compare_until="$2"; shift 2 ;;
+    --kill-host-sim-at) kill_at="$2"; shift 2 ;;
+    --replay) replay="$2"; shift 2 ;;
+    --replay-args) replay_args="$2"; shift 2 ;;
+    --noise) noise=1; shift ;;
+    --expect-summary) summary_checks+=("$2"); shift 2 ;;
+    *) echo "run_can_case: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+for v in out cms_ik host_sim expect_exit; do
+  [ -n "${!v}" ] || { echo "run_can_case: --${v//_/-} is required" >&2; exit 2; }
+done
+rm -rf "$out" && mkdir -p "$out"
+fail=0
+note() { echo "run_can_case: $*"; }
+bad() { echo "FAIL: $*"; fail=1; }
+
+"$cms_ik" config --dump > "$out/config.json"
+# During the run every file lives in memory: inside User-Mode Linux a write to the host's file
+# system (hostfs) holds up the whole single-CPU kernel, the 12 ms loop included, for as long as
+# the host's disk takes. The results are copied to $out afterwards.
+work=$(mktemp -d /dev/shm/can-case.XXXXXX 2>/dev/null || mktemp -d)
+trap 'rm -rf "$work"' EXIT
+# A receive buffer of 8 MiB and drop monitoring: a trace with gaps must say so (DROPCOUNT lines,
+# which can_trace.py refuses), not look like frames the controller never sent.
+candump -L -d -r 8388608 "$iface" > "$work/trace.log" 2> "$work/candump.err" &
+dump_pid=$!
+# shellcheck disable=SC2086
+"$host_sim" --iface "$iface" --ready-file "$work/host-sim.ready" --exit-after-idle 1 --log "$work/host-sim.csv" \
+  $sim_args > "$work/host-sim.out" 2>&1 &
+sim_pid=$!
+for _ in $(seq 100); do
+  [ -e "$work/host-sim.ready" ] && break
+  kill -0 "$sim_pid" 2>/dev/null || break
+  sleep 0.05
+done
+[ -e "$work/host-sim.ready" ] || bad "cms-host-sim did not get ready: $(cat "$work/host-sim.out")"
+
+noise_pids=()
+if [ "$noise" = 1 ]; then
+  # Unrelated traffic: random extended IDs and a standard ID none of the nodes uses, each a
+  # frame every 0.5 ms: 4000 frames/s, four times the protocol's own ~1100/s and about half
+  # of what a 1 Mbit/s bus carries at all (a flat-out cangen would measure User-Mode Linux's
+  # single CPU, not the controller).
+  cangen "$iface" -e -I r -L 8 -D r -g 0.5 -p 10 > /dev/null 2>&1 &
+  noise_pids+=($!)
+  cangen "$iface" -I 3A5 -L 8 -D i -g 0.5 -p 10 > /dev/null 2>&1 &
+  noise_pids+=($!)
+fi
+if [ -n "$kill_at" ]; then
+  (sleep "$kill_at"; kill -9 "$sim_pid" 2>/dev/null; echo "killed cms-host-sim (SIGKILL) at ${kill_at} s") \
+    > "$work/kill.out" &
+fi
+
+start=$(date +%s%N)
+# shellcheck disable=SC2086
+"$cms_ik" run --drive can --iface "$iface" --log "$work/run.csv" --summary "$work/summary.json" $run_args \
+  > "$work/run.out" 2> "$work/run.err"
+rc=$?
+end=$(date +%s%N)
+note "cms-ik run exited $rc after $(( (end - start) / 1000000 )) ms"
+
+for p in "${noise_pids[@]}"; do kill "$p" 2>/dev/null; done
+for _ in $(seq 60); do kill -0 "$sim_pid" 2>/dev/null || break; sleep 0.1; done
+kill "$sim_pid" 2>/dev/null
+wait "$sim_pid" 2>/dev/null
+sleep 0.2
+kill "$dump_pid" 2>/dev/null
+wait "$dump_pid" 2>/dev/null
+wait 2>/dev/null
+cp -r "$work"/. "$out"/
+
+echo "--- cms-ik run stderr"; cat "$out/run.err"
+echo "--- cms-ik run stdout (summary)"; cat "$out/run.out"
+echo "--- cms-host-sim"; cat "$out/host-sim.out"
+[ -f "$out/kill.out" ] && cat "$out/kill.out"
+echo "---"
+
+[ "$rc" = "$expect_exit" ] || bad "cms-ik run exit code $rc, expected $expect_exit"
+for m in "${msgs[@]}"; do
+  grep -qF -- "$m" "$out/run.err" || bad "stderr does not contain '$m'"
+done
+if [ -n "$trace_args" ]; then
+  # shellcheck disable=SC2086
+  python3 "$here/can_trace.py" "$out/trace.log" $trace_args || bad "trace check ($trace_args)"
+fi
+if [ -n "$compare" ]; then
+  python3 "$here/compare_runs.py" "$out/run.csv" "$compare" ${compare_until:+--until "$compare_until"} \
+    || bad "trajectory differs from $compare"
+fi
+if [ -n "$replay" ]; then
+  # shellcheck disable=SC2086
+  "$replay" "$out/run.csv" $replay_args --out "$out/replay.csv" || bad "can_replay failed"
+  python3 "$here/compare_runs.py" "$out/run.csv" "$out/replay.csv" --replayed \
+    || bad "trajectory differs from the simulated drive's on the same schedule"
+fi
+for c in "${summary_checks[@]}"; do
+  python3 - "$out/summary.json" "$c" <<'PY' || bad "summary check: $c"
+import json, sys
+s = json.load(open(sys.argv[1]))
+ok = eval(sys.argv[2], {}, {"s": s})
+print(f"summary check {sys.argv[2]!r}: {'ok' if ok else 'FAILED'}")
+sys.exit(0 if ok else 1)
+PY
+done
+[ "$fail" = 0 ] && note "all checks passed; artifacts in $out"
+exit "$fail"

@@ -1,0 +1,95 @@
+# End-to-end tests of the CAN drive: cms-host-sim and cms-ik run --drive can on vcan0 (label
+# vcan, tests/vcan/), each keeping its candump -L trace, logs and summary in can-artifacts/<case>/.
+include(${CMAKE_CURRENT_SOURCE_DIR}/vcan/vcan.cmake)
+
+# The oracle of the trajectory checks: the same loop on SimDrive, on the CAN run's schedule.
+add_executable(can_replay can/can_replay.cpp)
+target_link_libraries(can_replay PRIVATE cms_app)
+cms_set_warnings(can_replay)
+
+# The whole stack in one process on the loopback bus (deterministic; also under qemu).
+cms_add_test(NAME test_can_loop LABEL integration SOURCES can/test_can_loop.cpp LIBS cms_app cms::host_sim)
+
+if(NOT CMS_VCAN_TESTS OR NOT TARGET cms-host-sim)
+  return()
+endif()
+
+set(_can_dir "${CMAKE_CURRENT_SOURCE_DIR}/can")
+set(_can_out "${CMAKE_BINARY_DIR}/can-artifacts")
+# Inside User-Mode Linux (one virtual CPU, every system call a round trip to the host) both
+# programs run SCHED_FIFO, the drives above the controller, as on a real rig where the drives'
+# firmware never waits for the PC. The drives' SYNC watchdog gets 10 periods there: UML delays a
+# wake-up by up to ~30 ms under load, which is the test machine, not the controller; the 3-period
+# watchdog itself is tested in tests/host_sim/.
+set(_sim_common "--priority 60 --sync-watchdog-periods 10")
+set(_run_common "--realtime")
+# Inside UML the drives' TPDOs come up to a few ms late and a cycle now and then misses them
+# (a few % of the cycles, sometimes three in a row): the collect deadline is 5 ms there
+# (uml-strict.json), and where a run must ride through to its end rather than test the
+# 3-missing-TPDOs rule, 10 missing cycles in a row make the bus fault (uml-allowance.json).
+set(_uml_allowance "--config ${_can_dir}/uml-allowance.json")
+set(_uml_strict "--config ${_can_dir}/uml-strict.json")
+
+# cms_add_can_case(<name> EXIT <code> [MSG <text>...] [SIM <args>] [RUN <args>] [CYCLIC]
+#                  [REPLAY <scenario> <duration>] [KILL_AT <s>] [NOISE] [SUMMARY <python expr on s>...])
+function(cms_add_can_case name)
+  cmake_parse_arguments(C "CYCLIC;NOISE" "EXIT;SIM;RUN;KILL_AT" "MSG;SUMMARY;REPLAY" ${ARGN})
+  set(args --out "${_can_out}/${name}" --cms-ik $<TARGET_FILE:cms-ik> --host-sim $<TARGET_FILE:cms-host-sim>
+           --expect-exit ${C_EXIT} --sim-args "${_sim_common} ${C_SIM}" --run-args "${_run_common} ${C_RUN}")
+  foreach(m IN LISTS C_MSG)
+    list(APPEND args --expect-msg "${m}")
+  endforeach()
+  foreach(s IN LISTS C_SUMMARY)
+    list(APPEND args --expect-summary "${s}")
+  endforeach()
+  # Every case: no target beyond a joint limit or beyond Ts qd_max from the last one was ever on
+  # the wire, and none with "operation enabled" after an EMCY or quick stop.
+  set(trace "--limits ${_can_out}/${name}/config.json --no-target-after-fault")
+  if(C_CYCLIC)
+    string(APPEND trace " --cyclic")
+  endif()
+  list(APPEND args --trace "${trace}")
+  if(C_REPLAY)
+    list(GET C_REPLAY 0 _scenario)
+    list(GET C_REPLAY 1 _duration)
+    list(APPEND args --replay $<TARGET_FILE:can_replay>
+                --replay-args "--scenario ${_scenario} --duration ${_duration} --delay 0.04")
+  endif()
+  if(C_KILL_AT)
+    list(APPEND args --kill-host-sim-at ${C_KILL_AT})
+  endif()
+  if(C_NOISE)
+    list(APPEND args --noise)
+  endif()
+  cms_add_vcan_test(NAME ${name} TIMEOUT 120 COMMAND bash "${_can_dir}/run_can_case.sh" ${args})
+  # Alone on the machine: a unit test beside it would take the CPU that UML's timing needs.
+  set_property(TEST ${name} PROPERTY RUN_SERIAL TRUE)
+endfunction()
+
+# Section V over the bus: the simulated drive's trajectory on the same schedule within 1e-5 rad;
+# the wire as the protocol says (one SYNC, six TPDO1, six RPDO1 per cycle, heartbeats at 100 ms,
+# nothing else).
+cms_add_can_case(can_sec5 EXIT 0 RUN "--scenario paper-sec5 ${_uml_allowance}" CYCLIC REPLAY paper-sec5 20
+                 SUMMARY "s['constraint_violations'] == {'position': 0, 'velocity': 0, 'acceleration': 0}")
+# The same under a flood of unrelated frames: same period, same motion.
+cms_add_can_case(can_noise EXIT 0 RUN "--scenario paper-sec5 --duration 8 ${_uml_allowance}" CYCLIC REPLAY paper-sec5 8 NOISE
+                 SUMMARY "s['can']['unexpected_frames'] == 0")
+# Faults during motion: quick stop, node and cause named, exit 3.
+cms_add_can_case(can_fault_heartbeat EXIT 3 SIM "--no-heartbeat 3@2" RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}"
+                 MSG "node 3: heartbeat lost")
+cms_add_can_case(can_fault_emcy EXIT 3 SIM "--emcy 2@2" RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}"
+                 MSG "node 2: EMCY")
+cms_add_can_case(can_fault_tpdo_missing EXIT 3 SIM "--stop-tpdo 5@2" RUN "--scenario paper-sec5 --duration 6 ${_uml_strict}"
+                 MSG "node 5: TPDO1 missing in 3 consecutive cycles")
+cms_add_can_case(can_fault_host_sim_killed EXIT 3 KILL_AT 3 RUN "--scenario paper-sec5 --duration 8 ${_uml_allowance}"
+                 MSG "TPDO1 missing in 10 consecutive cycles")
+# Start-up failures: exit 8, node and step named, nothing moved.
+cms_add_can_case(can_startup_no_boot EXIT 8 SIM "--no-boot 4" RUN "--scenario paper-sec5"
+                 MSG "node 4" "nothing moved")
+cms_add_can_case(can_startup_sdo_abort EXIT 8 SIM "--sdo-abort 2:0x6060" RUN "--scenario paper-sec5"
+                 MSG "node 2: SDO abort 0x06020000" "nothing moved")
+# 10 % of the TPDOs lost at random (bursts of at most 2 per node): ridden through on the
+# predictions, counted, no stop, and still the simulated drive's trajectory on that schedule.
+cms_add_can_case(can_tpdo_loss_10 EXIT 0 SIM "--drop-tpdo 0.1 --max-drop-burst 2 --seed 7"
+                 RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}" REPLAY paper-sec5 6
+                 SUMMARY "sum(s['can']['tpdo_missing']) > 100" "s['drive']['predicted_measurements'] > 100")

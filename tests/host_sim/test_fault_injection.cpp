@@ -1,0 +1,419 @@
+// SimRobot's fault injection, each one on a loopback bus: TPDO drops (seeded, bursts
+// limited), TPDO stop and delay, heartbeat stop, EMCY, silence, no boot, SDO aborts.
+#include "rig.hpp"
+
+#include <doctest/doctest.h>
+
+#include <limits>
+#include <set>
+#include <string>
+#include <vector>
+
+using namespace host_sim_test;
+
+namespace {
+
+//! The cyclic phase of the protocol: SYNC, then RPDO1 holding every joint, every 12 ms.
+void hold_cycles(Rig& rig, const std::vector<std::int32_t>& start, int n) {
+  for (int k = 0; k < n; ++k) {
+    rig.advance(12 * kMs);
+    rig.sync();
+    for (int j = 0; j < 6; ++j) rig.send(co::encode_rpdo1(rig.node(j), 0x000F, start[static_cast<std::size_t>(j)]));
+  }
+}
+
+//! (time, node) of every TPDO1 the robot sent since `from`.
+std::set<std::pair<std::int64_t, int>> tpdo_set(const Rig& rig, std::size_t from) {
+  std::set<std::pair<std::int64_t, int>> s;
+  for (const auto& f : rig.from_robot(from)) {
+    if ((f.frame.id & 0x780U) == 0x180U) s.insert({f.t_ns, static_cast<int>(f.frame.id & 0x7FU)});
+  }
+  return s;
+}
+
+std::size_t count_id(const Rig& rig, std::uint32_t id, std::size_t from = 0) {
+  std::size_t n = 0;
+  for (const auto& f : rig.from_robot(from)) n += f.frame.id == id ? 1U : 0U;
+  return n;
+}
+
+struct DropRun {
+  std::set<std::pair<std::int64_t, int>> sent;
+  std::vector<std::int64_t> syncs;  //!< times of the SYNCs of the run
+  hs::SimRobotStats stats;
+
+  //! (time, node) of every TPDO1 due in the run and not sent (delay 0: due at its SYNC).
+  std::set<std::pair<std::int64_t, int>> missing() const {
+    std::set<std::pair<std::int64_t, int>> m;
+    for (const std::int64_t t : syncs) {
+      for (int node = 1; node <= 6; ++node) {
+        if (sent.count({t, node}) == 0) m.insert({t, node});
+      }
+    }
+    return m;
+  }
+  //! Per node, the lengths of its runs of consecutive missing TPDO1.
+  std::vector<int> missing_runs() const {
+    std::vector<int> runs;
+    for (int node = 1; node <= 6; ++node) {
+      int run = 0;
+      for (const std::int64_t t : syncs) {
+        if (sent.count({t, node}) == 0) {
+          ++run;
+        } else if (run > 0) {
+          runs.push_back(run);
+          run = 0;
+        }
+      }
+      if (run > 0) runs.push_back(run);
+    }
+    return runs;
+  }
+  double dropped_fraction() const {
+    return static_cast<double>(stats.tpdos_dropped) / static_cast<double>(stats.tpdos_sent + stats.tpdos_dropped);
+  }
+};
+
+DropRun drop_run(double fraction, std::uint64_t seed, int cycles, std::uint32_t max_burst = 0,
+                 int stop_joint = -1) {
+  auto cfg = paper_config(0.0);
+  cfg.faults.drop_tpdo_fraction = fraction;
+  cfg.faults.seed = seed;
+  cfg.faults.max_drop_burst = max_burst;
+  if (stop_joint >= 0) cfg.faults.stop_tpdo_at_s[static_cast<std::size_t>(stop_joint)] = 0.0;
+  Rig rig(cfg);
+  const auto start = rig.bring_up();
+  const std::size_t m = rig.mark();
+  const auto before = rig.robot.stats();
+  hold_cycles(rig, start, cycles);
+  DropRun r{tpdo_set(rig, m), {}, rig.robot.stats()};
+  const auto& trace = rig.medium.trace();
+  for (std::size_t i = m; i < trace.size(); ++i) {
+    if (trace[i].port == 0 && trace[i].frame.id == co::kCobSync) r.syncs.push_back(trace[i].t_ns);
+  }
+  r.stats.tpdos_sent -= before.tpdos_sent;
+  r.stats.tpdos_dropped -= before.tpdos_dropped;
+  r.stats.drops_skipped -= before.drops_skipped;
+  r.stats.tpdos_stopped -= before.tpdos_stopped;
+  return r;
+}
+
+std::size_t runs_of_at_least(const std::vector<int>& runs, int n) {
+  std::size_t k = 0;
+  for (const int r : runs) k += r >= n ? 1U : 0U;
+  return k;
+}
+
+int longest(const std::vector<int>& runs) {
+  int m = 0;
+  for (const int r : runs) m = r > m ? r : m;
+  return m;
+}
+
+//! 20 s of 12 ms cycles: the length of the controller's "10 % TPDO loss" run.
+constexpr int kCycles20s = 1667;
+
+}  // namespace
+
+TEST_CASE("--drop-tpdo: about the fraction is dropped, the same seed drops the same frames") {
+  const DropRun a = drop_run(0.1, 7, 500);
+  CHECK(a.stats.tpdos_sent + a.stats.tpdos_dropped == 3000);
+  CHECK(a.sent.size() == a.stats.tpdos_sent);
+  // Binomial(3000, 0.1): mean 300, sd 16.4; +-4 sd.
+  CHECK(a.stats.tpdos_dropped >= 235);
+  CHECK(a.stats.tpdos_dropped <= 365);
+  const DropRun b = drop_run(0.1, 7, 500);
+  CHECK(a.sent == b.sent);
+  const DropRun c = drop_run(0.1, 8, 500);
+  CHECK(a.sent != c.sent);
+  CHECK(drop_run(1.0, 7, 20).stats.tpdos_sent == 0);
+  CHECK(drop_run(0.0, 7, 20).stats.tpdos_dropped == 0);
+}
+
+TEST_CASE("--max-drop-burst N: at 10 % no node misses more than N TPDO1 in a row; the applied fraction is reported") {
+  // Independent drops: 20 s at 10 % has runs of 3 missing TPDO1 of one node, each the
+  // protocol's bus fault (expected p^3 (1 - p) per cycle and node: ~9 in 10 000).
+  const DropRun free = drop_run(0.1, 7, kCycles20s);
+  REQUIRE(free.syncs.size() == static_cast<std::size_t>(kCycles20s));
+  CHECK(runs_of_at_least(free.missing_runs(), 3) >= 3);
+  CHECK(free.stats.drops_skipped == 0);
+
+  // At most 2 in a row: no such run; drops happen only where the free run dropped too
+  // (same seed: the same draws), and are ~p (1 + p) / (1 + p + p^2) = 9.91 %.
+  const DropRun capped = drop_run(0.1, 7, kCycles20s, 2);
+  const auto runs = capped.missing_runs();
+  CHECK(longest(runs) == 2);
+  CHECK(runs_of_at_least(runs, 2) > 20);
+  CHECK(capped.stats.tpdos_sent + capped.stats.tpdos_dropped == 6U * kCycles20s);
+  CHECK(capped.stats.tpdos_sent == capped.sent.size());
+  CHECK(capped.stats.drops_skipped > 0);
+  CHECK(capped.stats.tpdos_dropped + capped.stats.drops_skipped == free.stats.tpdos_dropped);
+  const auto m_capped = capped.missing();
+  const auto m_free = free.missing();
+  CHECK(m_capped.size() == capped.stats.tpdos_dropped);
+  for (const auto& miss : m_capped) CHECK(m_free.count(miss) == 1);
+  // Binomial-like, n = 10 002: sd ~0.3 %; +-4 sd around 9.91 %.
+  CHECK(capped.dropped_fraction() > 0.087);
+  CHECK(capped.dropped_fraction() < 0.111);
+  CHECK(capped.dropped_fraction() < free.dropped_fraction());
+  MESSAGE("10 % requested: " << 100.0 * free.dropped_fraction() << " % dropped independently ("
+                             << runs_of_at_least(free.missing_runs(), 3) << " runs >= 3), "
+                             << 100.0 * capped.dropped_fraction() << " % with bursts <= 2");
+
+  // Seeded: the same seed drops the same frames, another seed others.
+  const DropRun again = drop_run(0.1, 7, kCycles20s, 2);
+  CHECK(again.sent == capped.sent);
+  CHECK(drop_run(0.1, 8, 200, 2).sent != drop_run(0.1, 7, 200, 2).sent);
+
+  // N = 1: never two in a row, ~p / (1 + p) = 9.09 %.
+  const DropRun single = drop_run(0.1, 7, kCycles20s, 1);
+  CHECK(longest(single.missing_runs()) == 1);
+  CHECK(single.dropped_fraction() > 0.079);
+  CHECK(single.dropped_fraction() < 0.103);
+}
+
+TEST_CASE("--max-drop-burst N with --drop-tpdo 1: N dropped, one sent, for every node") {
+  const DropRun r = drop_run(1.0, 3, 30, 2);
+  CHECK(r.stats.tpdos_sent == 60);
+  CHECK(r.stats.drops_skipped == 60);
+  // The burst goes on from bring-up's three SYNCs (drop, drop, send): the run's first
+  // two cycles are dropped, the third sent, and so on.
+  for (int node = 1; node <= 6; ++node) {
+    for (std::size_t k = 0; k < r.syncs.size(); ++k) {
+      CAPTURE(node);
+      CAPTURE(k);
+      CHECK(r.sent.count({r.syncs[k], node}) == (k % 3 == 2 ? 1U : 0U));
+    }
+  }
+}
+
+TEST_CASE("--stop-tpdo NODE@T: that node's TPDO1 stop at T after the first SYNC, all else goes on") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.stop_tpdo_at_s[2] = 0.5;  // node 3
+  Rig rig(cfg);
+  auto start = rig.bring_up();  // SYNCs at first + 12 k ms, k = 0..2
+  const std::int64_t first = rig.robot.first_sync_ns();
+  start[2] += 1000;                // node 3 is still commanded and follows: +1 mrad
+  hold_cycles(rig, start, 100);    // k = 3..102
+  for (const auto& f : rig.from_robot(0)) {
+    if (f.frame.id == 0x183) CHECK(f.t_ns < first + 500 * kMs);
+  }
+  CHECK(count_id(rig, 0x183) == 42);   // k = 0..41: 12 k < 500
+  CHECK(count_id(rig, 0x184) == 103);
+  CHECK(count_id(rig, 0x703) == count_id(rig, 0x704));  // its heartbeats go on
+  CHECK(count_id(rig, 0x703) == 1 + 12);
+  CHECK(rig.robot.stats().tpdos_stopped == 103 - 42);
+  CHECK(rig.robot.stats().tpdos_dropped == 0);
+  const hs::NodeView v = rig.robot.node(2);
+  CHECK(v.state == co::Cia402State::OperationEnabled);
+  CHECK(v.following);
+  CHECK(v.q_rad == doctest::Approx(static_cast<double>(start[2]) * 1e-6).epsilon(1e-12));
+  CHECK(rig.robot.stats().faults == 0);
+  // It still answers SDO: its position, 1 mrad further than at start-up.
+  const std::string up = rig.ask(co::encode_sdo_upload(3, co::kObjPositionActual, 0));
+  CHECK(up.rfind("583#43646000", 0) == 0);
+
+  // Delayed TPDO1: none of node 3 on the bus from T on, though sampled before T.
+  auto cfg2 = paper_config(0.0);
+  cfg2.faults.stop_tpdo_at_s[2] = 0.5;
+  cfg2.faults.delay_tpdo_ns = 30 * kMs;
+  Rig rig2(cfg2);
+  const auto start2 = rig2.bring_up();
+  const std::int64_t first2 = rig2.robot.first_sync_ns();
+  hold_cycles(rig2, start2, 100);
+  rig2.advance(40 * kMs);
+  for (const auto& f : rig2.from_robot(0)) {
+    if (f.frame.id == 0x183) CHECK(f.t_ns < first2 + 500 * kMs);
+  }
+  CHECK(count_id(rig2, 0x183) == 40);  // released at 12 k + 30 < 500: k = 0..39
+  CHECK(count_id(rig2, 0x184) == 103);
+  CHECK(rig2.robot.stats().tpdos_stopped == 103 - 40);
+}
+
+TEST_CASE("--stop-tpdo with --drop-tpdo: the other nodes' drops do not change") {
+  const DropRun plain = drop_run(0.1, 11, 300);
+  const DropRun stopped = drop_run(0.1, 11, 300, 0, 3);  // node 4 from the first SYNC
+  CHECK(stopped.stats.tpdos_stopped == 300);
+  std::set<std::pair<std::int64_t, int>> others;
+  for (const auto& sent : plain.sent) {
+    if (sent.second != 4) others.insert(sent);
+  }
+  CHECK(stopped.sent == others);
+}
+
+TEST_CASE("--delay-tpdo-ms: every TPDO1 goes out that long after its SYNC") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.delay_tpdo_ns = 5 * kMs;
+  Rig rig(cfg);
+  rig.bring_up();
+  rig.advance(6 * kMs);  // the TPDOs of bring_up's last SYNC are out
+  const std::size_t m = rig.mark();
+  std::vector<std::int64_t> syncs;
+  for (int k = 0; k < 10; ++k) {
+    rig.advance(12 * kMs);
+    syncs.push_back(rig.now());
+    const std::size_t at_sync = rig.mark();
+    rig.sync();
+    CHECK(tpdo_set(rig, at_sync).empty());  // nothing right after the SYNC
+  }
+  rig.advance(12 * kMs);
+  const auto sent = tpdo_set(rig, m);
+  CHECK(sent.size() == 60);
+  for (const auto& [t, node] : sent) {
+    bool on_time = false;
+    for (const std::int64_t s : syncs) on_time = on_time || t == s + 5 * kMs;
+    CHECK_MESSAGE(on_time, "TPDO of node " << node << " at " << t);
+  }
+  CHECK(rig.robot.stats().tpdos_delayed >= 60);
+
+  // A delay longer than the period: the TPDOs of SYNC k come after SYNC k+1, still in order.
+  auto cfg2 = paper_config(0.0);
+  cfg2.faults.delay_tpdo_ns = 30 * kMs;
+  Rig rig2(cfg2);
+  const auto start2 = rig2.bring_up();
+  const std::size_t m2 = rig2.mark();
+  hold_cycles(rig2, start2, 5);
+  rig2.advance(40 * kMs);
+  const auto frames = rig2.from_robot(m2);
+  std::int64_t last = 0;
+  std::size_t n = 0;
+  for (const auto& f : frames) {
+    if ((f.frame.id & 0x780U) != 0x180U) continue;
+    CHECK(f.t_ns >= last);
+    last = f.t_ns;
+    ++n;
+  }
+  CHECK(n == 18 + 30);  // bring_up's three SYNCs come out after the mark too
+}
+
+TEST_CASE("--no-heartbeat NODE@T: that node's heartbeats stop at T after the first SYNC, PDOs go on") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.no_heartbeat_at_s[2] = 0.5;  // node 3
+  Rig rig(cfg);
+  const auto start = rig.bring_up();  // first SYNC at 12 ms
+  const std::int64_t first = rig.robot.first_sync_ns();
+  CHECK(first == 12 * kMs);
+  hold_cycles(rig, start, 100);  // to 1.236 s
+  for (const auto& f : rig.from_robot(0)) {
+    if (f.frame.id == 0x703 && f.frame.data[0] != 0x00) CHECK(f.t_ns < first + 500 * kMs);
+  }
+  CHECK(count_id(rig, 0x703) == 1 + 5);  // boot-up + 100..500 ms
+  CHECK(count_id(rig, 0x704) == 1 + 12);  // boot-up + 100..1200 ms
+  CHECK(count_id(rig, 0x183) == count_id(rig, 0x184));
+}
+
+TEST_CASE("--emcy NODE@T[:CODE]: the node raises the EMCY at T and goes to fault") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.emcy[0] = hs::EmcyInjection{3, 0.2, co::kEmcyInjected};   // node 4
+  cfg.faults.emcy[1] = hs::EmcyInjection{5, 0.3, 0x1234};              // node 6
+  cfg.faults.n_emcy = 2;
+  Rig rig(cfg);
+  const auto start = rig.bring_up();
+  const std::int64_t first = rig.robot.first_sync_ns();
+  hold_cycles(rig, start, 40);
+  std::vector<std::pair<std::int64_t, std::string>> emcy;
+  for (const auto& f : rig.from_robot(0)) {
+    if ((f.frame.id & 0x780U) == 0x080U) emcy.emplace_back(f.t_ns, hex(f.frame));
+  }
+  REQUIRE(emcy.size() == 2);
+  CHECK(emcy[0].first == first + 200 * kMs);
+  CHECK(emcy[0].second == hex(0x084, {0x00, 0xFF, 0x01, 0, 0, 0, 0, 0}));
+  CHECK(emcy[1].first == first + 300 * kMs);
+  CHECK(emcy[1].second == hex(0x086, {0x34, 0x12, 0x01, 0, 0, 0, 0, 0}));
+  const auto t = rig.sync_tpdos();
+  REQUIRE(t.size() == 6);
+  CHECK(t[3].word == 0x0008);
+  CHECK(t[5].word == 0x0008);
+  CHECK(t[0].word == 0x0037);
+  CHECK(rig.robot.stats().faults == 2);
+}
+
+TEST_CASE("--silent-at T: from T on the robot sends nothing at all") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.silent_at_s = 0.3;
+  Rig rig(cfg);
+  const auto start = rig.bring_up();
+  const std::int64_t first = rig.robot.first_sync_ns();
+  hold_cycles(rig, start, 100);
+  std::size_t before = 0;
+  for (const auto& f : rig.from_robot(0)) {
+    CHECK(f.t_ns < first + 300 * kMs);
+    ++before;
+  }
+  CHECK(before > 6 * 25);
+  // Still listening: SDO requests are counted but not answered.
+  const std::size_t m = rig.mark();
+  rig.send(raw(0x601, {0x40, 0x61, 0x60, 0, 0, 0, 0, 0}));
+  CHECK(rig.robot_hex(m).empty());
+  CHECK(rig.robot.stats().frames_suppressed > 0);
+  // Once the (silent) watchdog has tripped nothing is due any more.
+  rig.advance(100 * kMs);
+  CHECK(rig.robot.stats().watchdog_trips == 6);
+  CHECK(rig.robot.next_event_ns() == std::numeric_limits<std::int64_t>::max());
+}
+
+TEST_CASE("--no-boot NODE: no boot-up, heartbeat, SDO answer or PDO from that node") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.never_boot = 1U << 4;  // node 5
+  Rig rig(cfg);
+  CHECK(rig.robot_hex(0).size() == 5);
+  rig.send(co::encode_nmt(co::NmtCommand::Start, 0));
+  std::size_t m = rig.mark();
+  rig.send(raw(0x605, {0x40, 0x61, 0x60, 0, 0, 0, 0, 0}));
+  CHECK(rig.robot_hex(m).empty());
+  rig.send(co::encode_nmt(co::NmtCommand::ResetNode, 5));
+  rig.advance(12 * kMs);
+  rig.sync();
+  rig.advance(1000 * kMs);
+  for (const auto& f : rig.from_robot(0)) CHECK((f.frame.id & 0x7FU) != 5U);
+  CHECK(count_id(rig, 0x706) == 11);
+  CHECK(count_id(rig, 0x186) == 1);
+  CHECK(!rig.robot.node(4).alive);
+}
+
+TEST_CASE("--sdo-abort NODE:INDEX[:CODE]: writes to that index on that node are aborted") {
+  auto cfg = paper_config();
+  cfg.faults.sdo_abort[0] = hs::SdoAbortInjection{1, 0x6060, co::kSdoAbortNoObject};  // node 2
+  cfg.faults.sdo_abort[1] = hs::SdoAbortInjection{3, 0x1017, 0x08000022};             // node 4
+  cfg.faults.n_sdo_abort = 2;
+  Rig rig(cfg);
+  CHECK(rig.ask(raw(0x602, {0x2F, 0x60, 0x60, 0, 8, 0, 0, 0})) == hex(0x582, {0x80, 0x60, 0x60, 0, 0x00, 0x00, 0x02, 0x06}));
+  // Reading it still works; the write did not happen.
+  CHECK(rig.ask(raw(0x602, {0x40, 0x60, 0x60, 0, 0, 0, 0, 0})) == hex(0x582, {0x4F, 0x60, 0x60, 0, 0, 0, 0, 0}));
+  CHECK(rig.ask(raw(0x603, {0x2F, 0x60, 0x60, 0, 8, 0, 0, 0})) == hex(0x583, {0x60, 0x60, 0x60, 0, 0, 0, 0, 0}));
+  CHECK(rig.ask(raw(0x604, {0x2B, 0x17, 0x10, 0, 100, 0, 0, 0})) == hex(0x584, {0x80, 0x17, 0x10, 0, 0x22, 0x00, 0x00, 0x08}));
+}
+
+TEST_CASE("config validation names the field and what was expected") {
+  char why[256];
+  auto c = paper_config();
+  CHECK(hs::validate(c, why, sizeof why));
+  CHECK(std::string(why).empty());
+  c.node_base = 122;
+  CHECK(!hs::validate(c, why, sizeof why));
+  CHECK(std::string(why).find("node base 122") != std::string::npos);
+  c = paper_config();
+  c.q_start_rad(2) = cms::core::deg2rad(80.0);
+  CHECK(!hs::validate(c, why, sizeof why));
+  CHECK(std::string(why) == "plant: joint 3: q_start 80.00 deg outside [-30.00, 78.00] deg");
+  c = paper_config();
+  c.faults.drop_tpdo_fraction = 1.5;
+  CHECK(!hs::validate(c, why, sizeof why));
+  CHECK(std::string(why).find("expected a fraction in [0, 1]") != std::string::npos);
+  c = paper_config();
+  c.units[0].sign = 2;
+  CHECK(!hs::validate(c, why, sizeof why));
+  CHECK(std::string(why) == "joint 1: units sign 2: expected +1 or -1");
+  c = paper_config();
+  c.faults.emcy[0] = hs::EmcyInjection{0, 1.0, 0};
+  c.faults.n_emcy = 1;
+  CHECK(!hs::validate(c, why, sizeof why));
+  CHECK(std::string(why).find("0x0000 is the error reset") != std::string::npos);
+  // An invalid robot never sends anything.
+  c = paper_config();
+  c.delay_s = -1.0;
+  Rig rig(c);
+  CHECK(std::string(rig.robot.config_error()).find("delay_s") != std::string::npos);
+  rig.advance(500 * kMs);
+  CHECK(rig.from_robot(0).empty());
+}

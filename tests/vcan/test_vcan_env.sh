@@ -1,0 +1,60 @@
+#!/bin/bash
+# Self-test of vcan-env.sh `run` (on the host, against the started environment): exit codes,
+# stdout/stderr complete and apart, cwd and environment, the timeout, clean-up of background
+# processes a job leaves behind; prints the per-job overhead.
+# Usage: test_vcan_env.sh VCAN_ENV_SH STATE_DIR
+set -uo pipefail
+ENV_SH=$1
+STATE=$2
+run() { "$ENV_SH" --state "$STATE" run "$@"; }
+failures=0
+check() {  # check DESCRIPTION CONDITION...
+  local what=$1
+  shift
+  if "$@"; then echo "ok: $what"; else echo "FAILED: $what" >&2; failures=$((failures + 1)); fi
+}
+tmp=$(mktemp -d) || exit 1
+trap 'rm -rf "$tmp"' EXIT
+
+run sh -c 'exit 7'
+check "the command's exit code comes back (7)" [ $? = 7 ]
+
+run sh -c 'seq 1 20000; echo to-err >&2; echo more-err >&2' > "$tmp/out" 2> "$tmp/err"
+rc=$?
+check "a chatty command exits 0" [ $rc = 0 ]
+check "stdout arrives complete (20000 lines)" cmp -s "$tmp/out" <(seq 1 20000)
+check "stderr arrives apart from stdout" grep -qx to-err "$tmp/err"
+check "stderr arrives complete" grep -qx more-err "$tmp/err"
+
+mkdir "$tmp/dir with 'space'"
+(cd "$tmp/dir with 'space'" &&
+  WEIRD="a b 'c' \"d\" \$e" run bash -c 'printf "%s\n%s\n" "$PWD" "$WEIRD"') > "$tmp/out"
+check "cwd and environment are the submitter's" \
+  cmp -s "$tmp/out" <(printf '%s\n%s\n' "$tmp/dir with 'space'" "a b 'c' \"d\" \$e")
+
+t0=$SECONDS
+run --timeout 2 sleep 60 2> "$tmp/err"
+rc=$?
+check "a job over its timeout answers 124 (got $rc)" [ $rc = 124 ]
+check "... within a few seconds of it ($((SECONDS - t0)) s)" [ $((SECONDS - t0)) -lt 15 ]
+check "... and says so" grep -q "timed out after 2 s" "$tmp/err"
+
+run bash -c 'sleep 300 & echo $! > "$1"' _ "$tmp/pid" 2> "$tmp/err"
+check "a job may start background processes" [ -s "$tmp/pid" ]
+check "... which are killed when it ends, with a note" grep -q "left running in the background" "$tmp/err"
+run bash -c '! kill -0 "$(cat "$1")" 2>/dev/null' _ "$tmp/pid"
+check "... and gone before the next job" [ $? = 0 ]
+
+cat > "$tmp/job.sh" <<'EOS'
+#!/bin/sh
+ip -brief link show dev vcan0 | grep -q UP && echo "vcan0 is up"
+EOS
+chmod +x "$tmp/job.sh"
+check "a shell script job sees vcan0 up" [ "$(run "$tmp/job.sh")" = "vcan0 is up" ]
+
+t0=${EPOCHREALTIME//[.,]/}
+for _ in 1 2 3 4 5; do run true; done
+t1=${EPOCHREALTIME//[.,]/}
+echo "overhead per job: $(( (t1 - t0) / 5000 )) ms (mean of 5 runs of 'true', $("$ENV_SH" --state "$STATE" status))"
+
+[ $failures = 0 ] || { echo "$failures check(s) failed" >&2; exit 1; }

@@ -1,0 +1,50 @@
+# cms_add_vcan_test(): a ctest test that runs its command where vcan0 is (tests/vcan/README.md).
+# Included by tests/vcan/tests.cmake; include it yourself to call it from a file read earlier.
+include_guard(GLOBAL)
+
+set(CMS_VCAN_ENV "${CMAKE_CURRENT_LIST_DIR}/vcan-env.sh" CACHE INTERNAL "vcan-env.sh")
+# Per build directory, so parallel builds each have their own environment.
+set(CMS_VCAN_STATE "${CMAKE_BINARY_DIR}/vcan-env" CACHE INTERNAL "state of vcan-env.sh")
+# Native Linux builds only: cross builds run under qemu-user, which cannot boot UML.
+if(CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_NAME STREQUAL "Linux")
+  set(CMS_VCAN_TESTS OFF CACHE INTERNAL "")
+else()
+  set(CMS_VCAN_TESTS ON CACHE INTERNAL "")
+endif()
+
+# cms_add_vcan_test(NAME <name> COMMAND <cmd> [<arg>...] [TIMEOUT <s>]
+#                   [WORKING_DIRECTORY <dir>] [LABELS <label>...] [ENVIRONMENT <VAR=value>...])
+# Runs `vcan-env.sh run --timeout <s> <cmd>...` (default 300 s) in the fixture `vcan`, holding
+# the resource lock vcan0 (all vcan tests share the one bus), labelled vcan. A <cmd> that names
+# an executable target runs that target's file. The command's stdout/stderr reach the ctest log;
+# it may be a shell script and may start background processes (killed when it exits).
+function(cms_add_vcan_test)
+  cmake_parse_arguments(V "" "NAME;TIMEOUT;WORKING_DIRECTORY" "COMMAND;LABELS;ENVIRONMENT" ${ARGN})
+  if(NOT V_NAME OR NOT V_COMMAND)
+    message(FATAL_ERROR "cms_add_vcan_test: NAME and COMMAND are required")
+  endif()
+  if(NOT CMS_VCAN_TESTS)
+    return()
+  endif()
+  if(NOT V_TIMEOUT)
+    set(V_TIMEOUT 300)
+  endif()
+  if(NOT V_WORKING_DIRECTORY)
+    set(V_WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+  endif()
+  list(POP_FRONT V_COMMAND _exe)
+  if(TARGET ${_exe})
+    set(_exe "$<TARGET_FILE:${_exe}>")
+  endif()
+  add_test(NAME ${V_NAME}
+           COMMAND "${CMS_VCAN_ENV}" --state "${CMS_VCAN_STATE}" run --timeout ${V_TIMEOUT}
+                   "${_exe}" ${V_COMMAND}
+           WORKING_DIRECTORY "${V_WORKING_DIRECTORY}")
+  # ctest's own timeout only backs up the wrapper's, which kills the job and says so.
+  math(EXPR _ctest_timeout "${V_TIMEOUT} + 60")
+  set_tests_properties(${V_NAME} PROPERTIES FIXTURES_REQUIRED vcan RESOURCE_LOCK vcan0
+                       LABELS "vcan;${V_LABELS}" TIMEOUT ${_ctest_timeout})
+  if(V_ENVIRONMENT)
+    set_property(TEST ${V_NAME} PROPERTY ENVIRONMENT ${V_ENVIRONMENT})
+  endif()
+endfunction()
