@@ -203,7 +203,17 @@ void rerun_worst(const ControllerConfig& base, const WorstSet& ws, int reruns, E
 
 void print_vec(std::FILE* f, const char* name, const cms::core::Vec6& v, const char* sep) {
   std::fprintf(f, "\"%s\": [", name);
-  for (int i = 0; i < 6; ++i) std::fprintf(f, "%.17g%s", v(i), i < 5 ? ", " : "");
+  // JSON has no NaN or infinity, and the worst input may well be a non-finite one: those go
+  // out as the strings "nan", "inf", "-inf".
+  for (int i = 0; i < 6; ++i) {
+    const double x = v(i);
+    if (std::isfinite(x)) {
+      std::fprintf(f, "%.17g", x);
+    } else {
+      std::fprintf(f, "\"%s\"", std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf"));
+    }
+    std::fprintf(f, "%s", i < 5 ? ", " : "");
+  }
   std::fprintf(f, "]%s", sep);
 }
 

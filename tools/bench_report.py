@@ -411,7 +411,8 @@ def main():
                  % ("hot" if p is hot else "cold", w["kind"], w["status"], w["locked"], w["lock_passes"], w["policy"],
                     "on" if w["compensation"] else "off"))
         L.append("  q = [%s] rad, u_prev = [%s] rad/s, r_d = [%s], rd_dot = [%s]"
-                 % tuple(", ".join("%.6g" % x for x in w[k]) for k in ("q_rad", "u_prev_rad_s", "r_d", "rd_dot")))
+                 % tuple(", ".join(x if isinstance(x, str) else "%.6g" % x for x in w[k])
+                         for k in ("q_rad", "u_prev_rad_s", "r_d", "rd_dot")))
     L.append("")
     L.append("The bounded work behind these figures is asserted by counts in `tests/timing/test_bounded_work.cpp`")
     L.append("(label `timing`, default run): every SVD runs exactly 5 / 9 / 12 sweeps of 1 / 6 / 15 pairs, at")
