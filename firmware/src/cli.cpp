@@ -36,7 +36,6 @@ constexpr OptionSpec kOptions[] = {
     {"--help", ""},
 };
 
-const OptionSpec* find_option(std::string_view name) { return cms::app::find_option(kOptions, name); }
 
 std::string fmt(const char* format, double x) {
   char buf[64];
@@ -102,19 +101,9 @@ std::string scenario_list() {
   return s;
 }
 
-//! One line of help: "  --opt METAVAR" padded, then the text.
+//! One line of help for this subcommand's options.
 std::string help_line(std::string_view name, const std::string& text) {
-  const OptionSpec* o = find_option(name);
-  std::string head = cat("  ", name);
-  if (o != nullptr && !o->metavar.empty()) head += cat(" ", o->metavar);
-  constexpr std::size_t kCol = 26;
-  head += head.size() < kCol ? std::string(kCol - head.size(), ' ') : cat("\n", std::string(kCol, ' '));
-  std::string out = head;
-  for (const char c : text) {
-    out += c;
-    if (c == '\n') out += std::string(kCol, ' ');
-  }
-  return cat(out, "\n");
+  return cms::app::help_line(kOptions, name, text);
 }
 
 int run_simulate(std::span<const std::string_view> args, std::FILE* out, std::FILE* err) {

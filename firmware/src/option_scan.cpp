@@ -48,4 +48,28 @@ Outcome<std::vector<ScannedOption>> scan_options(std::span<const std::string_vie
   return out;
 }
 
+std::string help_line(std::span<const OptionSpec> specs, std::string_view name, const std::string& text) {
+  const OptionSpec* o = find_option(specs, name);
+  std::string head = "  ";
+  head += name;
+  if (o != nullptr && !o->metavar.empty()) {
+    head += ' ';
+    head += o->metavar;
+  }
+  constexpr std::size_t kCol = 26;
+  if (head.size() < kCol) {
+    head.append(kCol - head.size(), ' ');
+  } else {
+    head += '\n';
+    head.append(kCol, ' ');
+  }
+  std::string out = head;
+  for (const char c : text) {
+    out += c;
+    if (c == '\n') out.append(kCol, ' ');
+  }
+  out += '\n';
+  return out;
+}
+
 }  // namespace cms::app

@@ -5,6 +5,7 @@
 #include "outcome.hpp"
 
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct ScannedOption {
 
 //! nullptr when `name` is not in the table.
 const OptionSpec* find_option(std::span<const OptionSpec> specs, std::string_view name);
+
+//! One line of a --help text: "  --opt METAVAR" (METAVAR from the table) padded to the
+//! text column, then `text`, its continuation lines indented to that column.
+std::string help_line(std::span<const OptionSpec> specs, std::string_view name, const std::string& text);
 
 //! Splits `args` into table options, in order. The failure message is the bare
 //! reason ("unknown option '--x'"); callers add their command's prefix.

@@ -37,7 +37,6 @@ constexpr OptionSpec kOptions[] = {
 constexpr int kMaxPriority = 98;
 constexpr int kMaxOverrunsLimit = 1000000;
 
-const OptionSpec* find_option(std::string_view name) { return cms::app::find_option(kOptions, name); }
 
 Failure usage_error(const std::string& what) { return fail(cat("cms-ik run: ", what, " (see cms-ik run --help)")); }
 
@@ -68,17 +67,7 @@ Outcome<double> parse_seconds(std::string_view name, std::string_view text, doub
 }
 
 std::string help_line(std::string_view name, const std::string& text) {
-  const OptionSpec* o = find_option(name);
-  std::string head = cat("  ", name);
-  if (o != nullptr && !o->metavar.empty()) head += cat(" ", o->metavar);
-  constexpr std::size_t kCol = 26;
-  head += head.size() < kCol ? std::string(kCol - head.size(), ' ') : cat("\n", std::string(kCol, ' '));
-  std::string out = head;
-  for (const char c : text) {
-    out += c;
-    if (c == '\n') out += std::string(kCol, ' ');
-  }
-  return cat(out, "\n");
+  return cms::app::help_line(kOptions, name, text);
 }
 
 //! The longest plant delay the simulated drive can hold.
