@@ -11,6 +11,7 @@
 //
 // usage: can_replay CAN_LOG.csv --scenario NAME --duration S --delay S --out REPLAY.csv
 //                   [--counts-per-rad C] (default 1e6, the protocol's; 0 = no rounding)
+#include "counts_drive.hpp"
 #include "rt/fake_clock.hpp"
 #include "rt/rt_loop.hpp"
 #include "scenarios.hpp"
@@ -75,48 +76,6 @@ std::vector<LoggedCycle> read_log(const std::string& path) {
   return rows;
 }
 
-//! SimDrive, except that the joints the CAN run predicted are reported at their last target.
-class PredictingDrive final : public hal::Drive {
- public:
-  PredictingDrive(const hal::SimDriveConfig& c, const std::vector<LoggedCycle>& log, double counts_per_rad)
-      : sim_(c), log_(log), counts_per_rad_(counts_per_rad) {}
-  hal::IoResult enable() noexcept override { return sim_.enable(); }
-  hal::IoResult read(hal::JointMeasurement& out) noexcept override {
-    const hal::IoResult r = sim_.read(out);
-    if (r != hal::IoResult::Ok) return r;
-    if (!have_target_) target_ = out.q_rad;
-    const core::JointMask p = reads_ < log_.size() ? log_[reads_].predicted : 0;
-    ++reads_;
-    for (int i = 0; i < core::kJoints; ++i) {
-      if (core::has_joint(p, i)) out.q_rad(i) = target_(i);
-    }
-    out.predicted = p;
-    return r;
-  }
-  hal::IoResult write(const core::Vec6& t) noexcept override {
-    have_target_ = true;
-    target_ = t;
-    if (counts_per_rad_ <= 0.0) return sim_.write(t);
-    core::Vec6 wire;
-    for (int i = 0; i < core::kJoints; ++i) {
-      wire(i) = static_cast<double>(std::llround(t(i) * counts_per_rad_)) / counts_per_rad_;
-    }
-    return sim_.write(wire);
-  }
-  bool faulted() const noexcept override { return sim_.faulted(); }
-  const hal::DriveFaultInfo& fault() const noexcept override { return sim_.fault(); }
-  void disable() noexcept override { sim_.disable(); }
-  hal::DriveStats stats() const noexcept override { return sim_.stats(); }
-
- private:
-  hal::SimDrive sim_;
-  const std::vector<LoggedCycle>& log_;
-  double counts_per_rad_;
-  std::size_t reads_ = 0;
-  bool have_target_ = false;
-  core::Vec6 target_ = core::Vec6::Zero();
-};
-
 const char* arg(int argc, char** argv, const char* name, const char* fallback = nullptr) {
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::string(argv[i]) == name) return argv[i + 1];
@@ -156,7 +115,9 @@ int main(int argc, char** argv) {
     dc.quantum_rad = 1.0 / counts_per_rad;
     dc.protection_tolerance_rad = 1.0 / counts_per_rad;
   }
-  PredictingDrive drive(dc, log, counts_per_rad);
+  std::vector<core::JointMask> predicted;
+  for (const LoggedCycle& c : log) predicted.push_back(c.predicted);
+  test::CountsDrive drive(dc, counts_per_rad, &predicted);
   const auto Ts_ns = static_cast<std::int64_t>(std::llround(cfg.ik.Ts_s * 1e9));
   // Executed cycle i ran past s_i deadlines in the CAN run: its compute here ends half a period
   // after the s_i-th, so the loop skips exactly s_i periods.

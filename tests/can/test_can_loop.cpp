@@ -1,5 +1,6 @@
 // The whole CAN stack in one process, deterministic: RtLoop -> CanDrive -> loopback bus ->
 // SimRobot (the drives of cms-host-sim), against the same loop on SimDrive with the wire's counts.
+#include "counts_drive.hpp"
 #include "rt/loop_clock.hpp"
 #include "rt/rt_loop.hpp"
 #include "scenarios.hpp"
@@ -41,27 +42,6 @@ class BusLoopClock final : public app::LoopClock {
 
  private:
   hal::LoopbackMedium& m_;
-};
-
-//! SimDrive behind the wire's unit: targets go out in whole counts, as CanDrive sends them.
-class CountsDrive final : public hal::Drive {
- public:
-  CountsDrive(const hal::SimDriveConfig& c, double cpr) : sim_(c), cpr_(cpr) {}
-  hal::IoResult enable() noexcept override { return sim_.enable(); }
-  hal::IoResult read(hal::JointMeasurement& m) noexcept override { return sim_.read(m); }
-  hal::IoResult write(const core::Vec6& t) noexcept override {
-    core::Vec6 w;
-    for (int i = 0; i < core::kJoints; ++i) w(i) = static_cast<double>(std::llround(t(i) * cpr_)) / cpr_;
-    return sim_.write(w);
-  }
-  bool faulted() const noexcept override { return sim_.faulted(); }
-  const hal::DriveFaultInfo& fault() const noexcept override { return sim_.fault(); }
-  void disable() noexcept override { sim_.disable(); }
-  hal::DriveStats stats() const noexcept override { return sim_.stats(); }
-
- private:
-  hal::SimDrive sim_;
-  double cpr_;
 };
 
 struct Run {
@@ -137,7 +117,7 @@ TEST_CASE("Section V over the CAN stack equals the simulated drive with the wire
   dc.delay_s = 0.04;
   dc.quantum_rad = 1.0 / kCountsPerRad;
   dc.protection_tolerance_rad = 1.0 / kCountsPerRad;  // a target on a limit may round one count beyond
-  CountsDrive sim(dc, kCountsPerRad);
+  test::CountsDrive sim(dc, kCountsPerRad);
   class Fake final : public app::LoopClock {
    public:
     std::int64_t now_ns() noexcept override { return t_; }
