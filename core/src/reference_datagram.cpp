@@ -4,6 +4,7 @@
 
 #include <bit>
 #include <cmath>
+#include <numeric>
 
 namespace cms::core {
 namespace {
@@ -65,8 +66,9 @@ const char* datagram_error_name(DatagramError e) noexcept {
 }
 
 std::uint32_t crc32(std::span<const std::uint8_t> data) noexcept {
-  std::uint32_t c = 0xFFFFFFFFU;
-  for (const std::uint8_t b : data) c = kCrcTable[(c ^ b) & 0xFFU] ^ (c >> 8);
+  const std::uint32_t c = std::accumulate(data.begin(), data.end(), 0xFFFFFFFFU, [](std::uint32_t r, std::uint8_t b) {
+    return kCrcTable[(r ^ b) & 0xFFU] ^ (r >> 8);
+  });
   return c ^ 0xFFFFFFFFU;
 }
 

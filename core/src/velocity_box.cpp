@@ -64,7 +64,8 @@ double closest_line_parameter(const Vec6& v, const JointBox& box, JointMask mask
   for (std::size_t k = 0; k < n; ++k) {
     CMS_WORK_COUNT(closest_pieces += 1);
     const double a = bp[k];
-    const double b = (k + 1 < n) ? bp[k + 1] : kInf;
+    // infinity() spelled out: clang-tidy 14 reports kInf in this conditional as a narrowing.
+    const double b = (k + 1 < n) ? bp[k + 1] : std::numeric_limits<double>::infinity();
     // Active set on (a, b): evaluate at an interior point.
     const double mid = std::isinf(b) ? a + 1.0 : 0.5 * (a + b);
     double num = 0.0;

@@ -2,6 +2,7 @@
 // injection. Fixed storage only; reasons are formatted once, when a fault latches.
 #include "cms/hal/sim_drive.hpp"
 
+#include <array>
 #include <cinttypes>
 #include <cmath>
 #include <cstdarg>
@@ -40,7 +41,11 @@ DelaySplit split_delay(double delay_s, double Ts_s) noexcept {
   return d;
 }
 
+// C variadic on purpose (CERT DCL50-CPP suppressed): with format(printf), -Wformat -Werror checks
+// every call's arguments against its format string, which a parameter pack handing `fmt` on to
+// vsnprintf would not. Fixed buffer: no heap, no exceptions.
 __attribute__((format(printf, 3, 4)))
+// NOLINTNEXTLINE(cert-dcl50-cpp): printf-style on purpose, see above
 void say(char* buf, std::size_t n, const char* fmt, ...) noexcept {
   if (buf == nullptr || n == 0) return;
   va_list args;
@@ -133,14 +138,14 @@ bool SimDrive::validate(const SimDriveConfig& c, char* why, std::size_t n) noexc
 }
 
 SimDrive::SimDrive(const SimDriveConfig& config) noexcept : cfg_(config) {
-  char why[kFaultReasonSize];
-  if (!validate(cfg_, why, sizeof why)) {
+  std::array<char, kFaultReasonSize> why{};
+  if (!validate(cfg_, why.data(), why.size())) {
     // Nothing below may be trusted; keep the arithmetic harmless and refuse everything.
     cfg_.delay_s = 0.0;
     cfg_.quantum_rad = 0.0;
     held_rad_ = all_finite(cfg_.q_start_rad) ? cfg_.q_start_rad : core::Vec6::Constant(kNaN);
     targets_.fill(held_rad_);
-    say(fault_.reason.data(), fault_.reason.size(), "invalid config: %s", why);
+    say(fault_.reason.data(), fault_.reason.size(), "invalid config: %s", why.data());
     fault_.code = DriveFault::InvalidConfig;
     fault_.joint = 0;
     state_ = State::Faulted;

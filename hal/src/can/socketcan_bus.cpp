@@ -2,6 +2,7 @@
 // headers. send()/receive() run in the 12 ms cycle: no heap, no exceptions, no stdio.
 #include "cms/hal/can/socketcan_bus.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstdio>
@@ -70,9 +71,11 @@ struct Why {
   std::size_t n;
   template <class... A>
   bool fail(const char* fmt, A... a) noexcept {
-    if (buf != nullptr && n > 0) std::snprintf(buf, n, fmt, a...);
+    if (buf != nullptr && n > 0 && std::snprintf(buf, n, fmt, a...) < 0) buf[0] = '\0';
     return false;
   }
+  // A plain message is an argument, not a format (clang's -Wformat-security, and a '%' in it).
+  bool fail(const char* msg) noexcept { return fail("%s", msg); }
 };
 
 timespec to_timespec(std::int64_t ns) noexcept {
@@ -96,7 +99,7 @@ bool SocketCanBus::open(const char* iface, const std::uint32_t* rx_ids, std::siz
   close();
   Why w{why, why_n};
   if (why != nullptr && why_n > 0) why[0] = '\0';
-  char eb[128];
+  std::array<char, 128> eb{};
   if (iface == nullptr || iface[0] == '\0') return w.fail("no CAN interface given (e.g. vcan0)");
   if (std::strlen(iface) >= IFNAMSIZ) {
     return w.fail("CAN interface name '%.40s' is too long (at most %d characters)", iface,
@@ -130,15 +133,15 @@ bool SocketCanBus::open(const char* iface, const std::uint32_t* rx_ids, std::siz
       return w.fail(
           "this kernel has no SocketCAN (socket(PF_CAN): %s); see tests/vcan/README or use "
           "--drive sim",
-          errno_text(e, eb, sizeof eb));
+          errno_text(e, eb.data(), eb.size()));
     }
-    return w.fail("cannot create a CAN_RAW socket for %s: %s", iface, errno_text(e, eb, sizeof eb));
+    return w.fail("cannot create a CAN_RAW socket for %s: %s", iface, errno_text(e, eb.data(), eb.size()));
   }
   auto fail_close = [&](const char* step) noexcept {
     const int e = errno;
     ::close(fd);
     return w.fail("cannot open CAN interface %s: %s failed: %s", iface, step,
-                  errno_text(e, eb, sizeof eb));
+                  errno_text(e, eb.data(), eb.size()));
   };
 
   ifreq ifr{};
@@ -147,7 +150,7 @@ bool SocketCanBus::open(const char* iface, const std::uint32_t* rx_ids, std::siz
     const int e = errno;
     ::close(fd);
     return w.fail("cannot open CAN interface %s: %s (is it up? `ip link set up %s`)", iface,
-                  errno_text(e, eb, sizeof eb), iface);
+                  errno_text(e, eb.data(), eb.size()), iface);
   }
   const int ifindex = ifr.ifr_ifindex;
   if (::ioctl(fd, SIOCGIFHWADDR, &ifr) == 0 && ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
@@ -177,7 +180,8 @@ bool SocketCanBus::open(const char* iface, const std::uint32_t* rx_ids, std::siz
   sockaddr_can addr{};
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifindex;
-  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {
+  // bind() takes the generic sockaddr; sockaddr_can is its CAN-family layout (the socket API).
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) {  // NOLINT(cppcoreguidelines-pro-type-reinterpret-cast)
     return fail_close("bind");
   }
   fd_ = fd;
@@ -201,7 +205,8 @@ IoResult SocketCanBus::send(const CanFrame& f) noexcept {
   }
   can_frame cf{};
   cf.can_id = f.id | (f.rtr ? CAN_RTR_FLAG : 0U);
-  cf.len = f.len;
+  // can_frame's len shares an anonymous union with the older can_dlc (linux/can.h): one byte.
+  cf.len = f.len;  // NOLINT(cppcoreguidelines-pro-type-union-access): kernel ABI
   std::memcpy(cf.data, f.data.data(), f.len);
   for (;;) {
     const ssize_t n = ::write(fd_, &cf, sizeof cf);
@@ -261,7 +266,7 @@ std::size_t SocketCanBus::send_batch(const CanFrame* frames, IoResult* results, 
   constexpr std::size_t kMax = 16;
   std::size_t i = 0;
   while (i < n) {
-    const std::size_t m = n - i < kMax ? n - i : kMax;
+    const std::size_t m = std::min(n - i, kMax);
     std::array<can_frame, kMax> cf{};
     std::array<iovec, kMax> iov{};
     std::array<mmsghdr, kMax> msgs{};
@@ -270,7 +275,7 @@ std::size_t SocketCanBus::send_batch(const CanFrame* frames, IoResult* results, 
       const CanFrame& f = frames[i + valid];
       if (fd_ < 0 || f.error != kCanErrNone || f.id > CAN_SFF_MASK || f.len > CAN_MAX_DLEN) break;
       cf[valid].can_id = f.id | (f.rtr ? CAN_RTR_FLAG : 0U);
-      cf[valid].len = f.len;
+      cf[valid].len = f.len;  // NOLINT(cppcoreguidelines-pro-type-union-access): kernel ABI, see send()
       std::memcpy(cf[valid].data, f.data.data(), f.len);
       iov[valid] = iovec{&cf[valid], sizeof(can_frame)};
       msgs[valid].msg_hdr.msg_iov = &iov[valid];
@@ -337,10 +342,11 @@ int SocketCanBus::fill_rx() noexcept {
       }
     }
     const can_frame& fr = cf[i];
-    if (msgs[i].msg_len != sizeof(can_frame) || fr.len > CAN_MAX_DLEN) continue;
+    const std::uint8_t len = fr.len;  // NOLINT(cppcoreguidelines-pro-type-union-access): kernel ABI, see send()
+    if (msgs[i].msg_len != sizeof(can_frame) || len > CAN_MAX_DLEN) continue;
     CanFrame f;
     if ((fr.can_id & CAN_ERR_FLAG) != 0) {
-      const std::uint32_t bits = count_error_frame(fr.can_id, fr.data, fr.len);
+      const std::uint32_t bits = count_error_frame(fr.can_id, fr.data, len);
       if (bits == kCanErrNone) continue;  // a recovery notice: counted, nothing to report
       f.error = bits;
       f.id = fr.can_id & CAN_ERR_MASK;
@@ -350,8 +356,8 @@ int SocketCanBus::fill_rx() noexcept {
       f.rtr = (fr.can_id & CAN_RTR_FLAG) != 0;
       ++stats_.frames_received;
     }
-    f.len = fr.len;
-    std::memcpy(f.data.data(), fr.data, fr.len);
+    f.len = len;
+    std::memcpy(f.data.data(), fr.data, len);
     rx_[rx_size_++] = f;
   }
   return static_cast<int>(rx_size_);

@@ -4,6 +4,7 @@
 #include "cms/hal/canopen/can_drive.hpp"
 #include "cms/hal/canopen/cia402.hpp"
 
+#include <array>
 #include <cinttypes>
 #include <cmath>
 
@@ -16,13 +17,14 @@ constexpr std::uint32_t kAllNodes = (1U << 6) - 1U;
 //! magnitude that represents it exactly: 0.012 s = 12 * 10^-3.
 bool interpolation_period(double Ts_s, std::uint8_t& mantissa, std::int8_t& exponent) noexcept {
   double scaled = Ts_s;
-  for (int e = 0; e >= -9; --e, scaled *= 10.0) {
+  for (int e = 0; e >= -9; --e) {
     const double m = std::round(scaled);
     if (m >= 1.0 && m <= 255.0 && std::fabs(scaled - m) <= 1e-9 * m) {
       mantissa = static_cast<std::uint8_t>(m);
       exponent = static_cast<std::int8_t>(e);
       return true;
     }
+    scaled *= 10.0;
   }
   return false;
 }
@@ -92,12 +94,12 @@ bool CanDrive::wait_boot() noexcept {
   for (std::size_t i = 0; i < kNodes && first == 0; ++i) {
     if ((missing >> i) & 1U) first = node_id(i);
   }
-  char missing_txt[48];
-  char seen_txt[48];
-  detail::format_nodes(missing_txt, sizeof missing_txt, cfg_.node_base, missing, kNodes);
-  detail::format_nodes(seen_txt, sizeof seen_txt, cfg_.node_base, seen, kNodes);
-  latch(DriveFault::StartupFailed, first, "no boot-up or heartbeat from %s within %.2f s (%s seen)", missing_txt,
-        static_cast<double>(cfg_.boot_timeout_ns) * 1e-9, seen_txt);
+  std::array<char, 48> missing_txt{};
+  std::array<char, 48> seen_txt{};
+  detail::format_nodes(missing_txt.data(), missing_txt.size(), cfg_.node_base, missing, kNodes);
+  detail::format_nodes(seen_txt.data(), seen_txt.size(), cfg_.node_base, seen, kNodes);
+  latch(DriveFault::StartupFailed, first, "no boot-up or heartbeat from %s within %.2f s (%s seen)",
+        missing_txt.data(), static_cast<double>(cfg_.boot_timeout_ns) * 1e-9, seen_txt.data());
   return false;
 }
 
@@ -160,39 +162,39 @@ bool CanDrive::configure_node(std::size_t i) noexcept {
           cfg_.Ts_s);
     return false;
   }
-  char step[80];
+  std::array<char, 80> step{};
   SdoResponse r;
 
-  detail::say(step, sizeof step, "writing 0x%04X:00 (modes of operation := %d)", kObjModesOfOperation, kModeCsp);
-  if (!sdo(i, encode_sdo_download(node, kObjModesOfOperation, 0, static_cast<std::uint8_t>(kModeCsp), 1), step, r)) {
+  detail::say(step.data(), step.size(), "writing 0x%04X:00 (modes of operation := %d)", kObjModesOfOperation, kModeCsp);
+  if (!sdo(i, encode_sdo_download(node, kObjModesOfOperation, 0, static_cast<std::uint8_t>(kModeCsp), 1), step.data(), r)) {
     return false;
   }
-  detail::say(step, sizeof step, "reading 0x%04X:00", kObjModesOfOperationDisplay);
-  if (!sdo(i, encode_sdo_upload(node, kObjModesOfOperationDisplay, 0), step, r)) return false;
+  detail::say(step.data(), step.size(), "reading 0x%04X:00", kObjModesOfOperationDisplay);
+  if (!sdo(i, encode_sdo_upload(node, kObjModesOfOperationDisplay, 0), step.data(), r)) return false;
   const std::int32_t mode = sign_extend(r.value, r.size_bytes == 0 ? 1 : r.size_bytes);
   if (mode != kModeCsp) {
     latch(DriveFault::StartupFailed, node, "node %u: 0x%04X reads %" PRId32 ", expected %d (CSP)", un,
           kObjModesOfOperationDisplay, mode, kModeCsp);
     return false;
   }
-  detail::say(step, sizeof step, "writing 0x%04X:01 (interpolation period mantissa := %u)", kObjInterpolationPeriod,
+  detail::say(step.data(), step.size(), "writing 0x%04X:01 (interpolation period mantissa := %u)", kObjInterpolationPeriod,
               static_cast<unsigned>(mantissa));
-  if (!sdo(i, encode_sdo_download(node, kObjInterpolationPeriod, 1, mantissa, 1), step, r)) return false;
-  detail::say(step, sizeof step, "writing 0x%04X:02 (interpolation period exponent := %d)", kObjInterpolationPeriod,
+  if (!sdo(i, encode_sdo_download(node, kObjInterpolationPeriod, 1, mantissa, 1), step.data(), r)) return false;
+  detail::say(step.data(), step.size(), "writing 0x%04X:02 (interpolation period exponent := %d)", kObjInterpolationPeriod,
               static_cast<int>(exponent));
-  if (!sdo(i, encode_sdo_download(node, kObjInterpolationPeriod, 2, static_cast<std::uint8_t>(exponent), 1), step, r)) {
+  if (!sdo(i, encode_sdo_download(node, kObjInterpolationPeriod, 2, static_cast<std::uint8_t>(exponent), 1), step.data(), r)) {
     return false;
   }
-  detail::say(step, sizeof step, "writing 0x%04X:00 (producer heartbeat time := %u ms)", kObjHeartbeatTime,
+  detail::say(step.data(), step.size(), "writing 0x%04X:00 (producer heartbeat time := %u ms)", kObjHeartbeatTime,
               static_cast<unsigned>(cfg_.heartbeat_period_ms));
-  if (!sdo(i, encode_sdo_download(node, kObjHeartbeatTime, 0, cfg_.heartbeat_period_ms, 2), step, r)) return false;
+  if (!sdo(i, encode_sdo_download(node, kObjHeartbeatTime, 0, cfg_.heartbeat_period_ms, 2), step.data(), r)) return false;
   // Its heartbeats are watched from here on: the drive knows its period now.
   NodeState& n = nodes_[i];
   const std::int64_t now = clock_.now_ns();
   if (n.hb_last_ns < now) n.hb_last_ns = now;
 
-  detail::say(step, sizeof step, "reading 0x%04X:00", kObjPositionActual);
-  if (!sdo(i, encode_sdo_upload(node, kObjPositionActual, 0), step, r)) return false;
+  detail::say(step.data(), step.size(), "reading 0x%04X:00", kObjPositionActual);
+  if (!sdo(i, encode_sdo_upload(node, kObjPositionActual, 0), step.data(), r)) return false;
   if (r.size_bytes != 0 && r.size_bytes != 4) {
     latch(DriveFault::StartupFailed, node, "node %u: 0x%04X:00 answered with %u bytes, expected 4 (i32)", un,
           kObjPositionActual, static_cast<unsigned>(r.size_bytes));

@@ -14,7 +14,12 @@ inline void vsay(char* buf, std::size_t n, const char* fmt, va_list args) noexce
   if (std::vsnprintf(buf, n, fmt, args) < 0) buf[0] = '\0';
 }
 
+// The formatters are C variadic functions on purpose (CERT DCL50-CPP is suppressed for them): with
+// format(printf), -Wformat -Werror checks the arguments of every call against its format string at
+// compile time, which a parameter pack handing `fmt` on to vsnprintf would not. They write into a
+// fixed buffer: no heap, no exceptions, usable in the cycle.
 __attribute__((format(printf, 3, 4)))
+// NOLINTNEXTLINE(cert-dcl50-cpp): printf-style on purpose, see above
 inline void say(char* buf, std::size_t n, const char* fmt, ...) noexcept {
   va_list args;
   va_start(args, fmt);
@@ -29,6 +34,7 @@ class Appender {
     if (n_ > 0) buf_[0] = '\0';
   }
   __attribute__((format(printf, 2, 3)))
+  // NOLINTNEXTLINE(cert-dcl50-cpp): printf-style on purpose, see say()
   void add(const char* fmt, ...) noexcept {
     if (len_ + 1 >= n_) return;
     va_list args;

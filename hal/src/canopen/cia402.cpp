@@ -81,7 +81,7 @@ std::uint16_t controlword_toward_enabled(Cia402State s) noexcept {
   switch (s) {
     case Cia402State::SwitchOnDisabled: return kCwShutdown;          // transition 2
     case Cia402State::ReadyToSwitchOn: return kCwSwitchOn;           // 3
-    case Cia402State::SwitchedOn: return kCwEnableOperation;         // 4
+    case Cia402State::SwitchedOn:                                    // 4
     case Cia402State::OperationEnabled: return kCwEnableOperation;   // stay
     case Cia402State::QuickStopActive: return kCwDisableVoltage;     // 12, then up again from 2
     default: return 0;  // the drive moves by itself, or needs a fault reset

@@ -91,10 +91,13 @@ void complete_column(Eigen::Matrix<double, N, M>& Q, const std::array<bool, stat
 }
 
 //! Raw column storage of the sweeps: Cols<M, N>[j] is one contiguous column of N doubles.
+//! C arrays on purpose: the sweeps index them with the int loop counters Eigen's fixed sizes use
+//! (std::array's size_t index would need a cast at each of the indexings of the hot loop), their
+//! bounds are the template's M and N, and Eigen::Map reads a column in place.
 template <int M, int N>
-using Cols = double[static_cast<std::size_t>(M)][static_cast<std::size_t>(N)];
+using Cols = double[static_cast<std::size_t>(M)][static_cast<std::size_t>(N)];  // NOLINT(cppcoreguidelines-avoid-c-arrays): see above
 template <int M>
-using Vals = double[static_cast<std::size_t>(M)];
+using Vals = double[static_cast<std::size_t>(M)];  // NOLINT(cppcoreguidelines-avoid-c-arrays): see above
 
 //! Pair order of one sweep: the round-robin ("tournament") ordering, M-1 rounds of M/2
 //! disjoint pairs (M rounds with a bye for odd M), every pair once per sweep as in the cyclic
@@ -255,14 +258,14 @@ std::array<int, static_cast<std::size_t>(M)> descending(const std::array<double,
   for (int j = 0; j < M; ++j) order[static_cast<std::size_t>(j)] = j;
   for (int i = 1; i < M; ++i) {
     const int key = order[static_cast<std::size_t>(i)];
-    int j = i - 1;
-    while (j >= 0 && norms[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])] <
-                         norms[static_cast<std::size_t>(key)]) {
-      order[static_cast<std::size_t>(j + 1)] = order[static_cast<std::size_t>(j)];
+    // Slot j is free; it moves down while the element below it is smaller than key.
+    std::size_t j = static_cast<std::size_t>(i);
+    while (j > 0 && norms[static_cast<std::size_t>(order[j - 1])] < norms[static_cast<std::size_t>(key)]) {
+      order[j] = order[j - 1];
       CMS_WORK_COUNT(svd_sort_shifts += 1);
       --j;
     }
-    order[static_cast<std::size_t>(j + 1)] = key;
+    order[j] = key;
   }
   return order;
 }

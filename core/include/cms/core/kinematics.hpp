@@ -28,7 +28,7 @@ struct TaskKinematics {
   Vec6 r;          //!< task value r(q)
   Mat6 J_ce;       //!< eq. (2): [p_dot; eta_dot] = J_CE q_dot
   Mat6 J;          //!< eq. (3): r_dot = T(xi) J_CE q_dot
-  Status flags;    //!< kRadialSingular / kPitchSingular when a parametrisation bound was used
+  Status flags = 0;  //!< kRadialSingular / kPitchSingular when a parametrisation bound was used
 };
 
 //! Everything the cycle needs from the geometry, in one pass over the chain.

@@ -31,16 +31,16 @@ enum class ScalingPolicy : std::uint8_t {
 
 //! Tuning of the IK cycle (paper Sec. IV and V).
 struct IkParams {
-  double Ts_s;                   //!< control period
-  double epsilon;                //!< eq. (7): size of the singular region
-  double lambda_max;             //!< eq. (7): maximum damping
+  double Ts_s = 0.0;             //!< control period
+  double epsilon = 0.0;          //!< eq. (7): size of the singular region
+  double lambda_max = 0.0;       //!< eq. (7): maximum damping
   Vec6 K_per_s;                  //!< CLIK gains, task order [R, alpha, z, roll, pitch, yaw]
-  ScalingPolicy scaling;         //!< Fig. 3 policy for the non-intersecting case
-  bool compensate_locked;        //!< eq. (10) on/off (Fig. 7b comparison)
-  double stop_alpha;             //!< last-moment stop: fraction of q_ddot_max used, (0, 1]
-  double stop_margin_rad;        //!< last-moment stop: margin delta before the limit
-  double R_min_m;                //!< below this radius T(xi) uses R_min (alpha undefined at 0)
-  double cos_pitch_min;          //!< below this |cos(theta)| E(eta)^-1 uses it (gimbal lock)
+  ScalingPolicy scaling = ScalingPolicy::IncrementScaling;  //!< Fig. 3 policy for the non-intersecting case
+  bool compensate_locked = false;  //!< eq. (10) on/off (Fig. 7b comparison)
+  double stop_alpha = 0.0;       //!< last-moment stop: fraction of q_ddot_max used, (0, 1]
+  double stop_margin_rad = 0.0;  //!< last-moment stop: margin delta before the limit
+  double R_min_m = 0.0;          //!< below this radius T(xi) uses R_min (alpha undefined at 0)
+  double cos_pitch_min = 0.0;    //!< below this |cos(theta)| E(eta)^-1 uses it (gimbal lock)
 };
 
 struct ControllerConfig {

@@ -24,6 +24,7 @@ class SpscRing {
   SpscRing() noexcept = default;
   SpscRing(const SpscRing&) = delete;
   SpscRing& operator=(const SpscRing&) = delete;
+  ~SpscRing() = default;
 
   //! Producer only. False (and nothing stored) when the ring is full.
   bool try_push(const T& item) noexcept {

@@ -8,8 +8,8 @@ namespace cms::core {
 
 struct TaskPriorityResult {
   Vec6 u;          //!< joint velocities; exactly 0 on joints outside `free`
-  double sigma_P;  //!< smallest singular value of J_A
-  double sigma_S;  //!< smallest singular value of J_B (I - J_A° J_A)
+  double sigma_P = 0.0;  //!< smallest singular value of J_A
+  double sigma_S = 0.0;  //!< smallest singular value of J_B (I - J_A° J_A)
 };
 
 //! eq. (5): u = J_A° w_A + (J_B (I - J_A° J_A))° (w_B - J_B J_A° w_A), with

@@ -6,13 +6,16 @@
 
 namespace cms::core {
 
-//! Indexed by the SVD's row count M (2, 4, 6 in the cycle).
+//! Indexed by the SVD's row count M (2, 4, 6 in the cycle). C arrays on purpose: the SVD and
+//! tests/timing index them with the int M, a sign conversion at every use of a std::array.
 struct WorkCounters {
+  // NOLINTBEGIN(cppcoreguidelines-avoid-c-arrays): see above
   std::uint64_t svd_calls[7];          //!< jacobi_svd / jacobi_singular_values calls
   std::uint64_t svd_early_returns[7];  //!< calls that ran no sweep (non-finite or zero input)
   std::uint64_t svd_sweeps[7];         //!< sweeps run
   std::uint64_t svd_pairs[7];          //!< column pairs visited (rotation or identity)
   std::uint64_t svd_rotations[7];      //!< pairs that needed a rotation (the rest got the identity)
+  // NOLINTEND(cppcoreguidelines-avoid-c-arrays)
   std::uint64_t svd_sort_shifts;       //!< element moves of the insertion sort of sigma
   std::uint64_t svd_completions;       //!< singular vectors rebuilt by Gram-Schmidt
   std::uint64_t ik_cycles;             //!< ik_step calls
@@ -22,6 +25,9 @@ struct WorkCounters {
   std::uint64_t closest_pieces;        //!< pieces scanned by the closest-point policy
 };
 
+// A macro, not a function: it takes a member expression to apply (svd_sweeps[M] += 1), and
+// without CMS_CORE_WORK_COUNTERS it must leave no call and no argument evaluation in the cycle.
+// NOLINTBEGIN(cppcoreguidelines-macro-usage): see above
 #if defined(CMS_CORE_WORK_COUNTERS)
 //! Defined by the one program that counts (tests/timing); every core copy it links counts there.
 WorkCounters& work_counters() noexcept;
@@ -29,5 +35,6 @@ WorkCounters& work_counters() noexcept;
 #else
 #define CMS_WORK_COUNT(expr) static_cast<void>(0)
 #endif
+// NOLINTEND(cppcoreguidelines-macro-usage)
 
 }  // namespace cms::core

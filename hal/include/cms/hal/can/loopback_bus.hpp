@@ -58,6 +58,7 @@ class LoopbackMedium {
   explicit LoopbackMedium(ManualMonoClock& clock, std::int64_t step_ns = 100'000) noexcept;
   LoopbackMedium(const LoopbackMedium&) = delete;
   LoopbackMedium& operator=(const LoopbackMedium&) = delete;
+  ~LoopbackMedium() = default;
 
   LoopbackPort& port(std::size_t i) noexcept { return ports_[i]; }
   ManualMonoClock& clock() noexcept { return clock_; }
@@ -67,8 +68,8 @@ class LoopbackMedium {
   //! Every frame sent on the medium, in order, with its time (a candump of the
   //! test). A test tool: it grows on the heap, unlike the buses of the loop.
   struct Stamped {
-    std::int64_t t_ns;
-    std::size_t port;
+    std::int64_t t_ns = 0;
+    std::size_t port = 0;
     CanFrame frame;
   };
   const std::vector<Stamped>& trace() const noexcept { return trace_; }

@@ -28,6 +28,8 @@ class SocketCanBus final : public CanBus {
 
   //! `clock` gives receive() deadlines; it must run in real time (CLOCK_MONOTONIC).
   explicit SocketCanBus(MonoClock& clock) noexcept : clock_(clock) {}
+  SocketCanBus(const SocketCanBus&) = delete;  // owns the socket: one owner closes it
+  SocketCanBus& operator=(const SocketCanBus&) = delete;
   ~SocketCanBus() override;
 
   //! Opens a non-blocking CAN_RAW socket on `iface` receiving exactly the 11-bit
