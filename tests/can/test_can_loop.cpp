@@ -189,7 +189,7 @@ TEST_CASE("an EMCY in motion over the CAN stack: quick stop, the node named, no 
     const hal::CanFrame& fr = st.frame;
     if (fr.id == 0x082 && fr.len == 8 && (fr.data[0] | fr.data[1]) != 0) emcy_seen = true;
     if (emcy_seen && fr.id >= 0x201 && fr.id <= 0x206) {
-      const unsigned cw = fr.data[0] | (fr.data[1] << 8U);
+      const unsigned cw = static_cast<unsigned>(fr.data[0]) | (static_cast<unsigned>(fr.data[1]) << 8U);
       if (cw == 0x000F) ++enabled_after;
       if (cw == 0x0002) ++quick_stops;
     }

@@ -171,7 +171,9 @@ TEST_CASE("cms-ik.dbc: exactly the protocol's frames, with their lengths and sen
   std::map<std::uint32_t, int> got;
   for (const auto& [id, m] : dbc().messages) got[id] = m.dlc;
   CHECK(got == expect);
-  for (const auto& [id, m] : dbc().messages) {
+  for (const auto& entry : dbc().messages) {
+    const std::uint32_t id = entry.first;
+    const auto& m = entry.second;
     CAPTURE(m.name);
     CHECK(dbc().nodes.count(m.sender) == 1);
     const co::Classified c = co::classify(id);
@@ -183,7 +185,8 @@ TEST_CASE("cms-ik.dbc: exactly the protocol's frames, with their lengths and sen
 }
 
 TEST_CASE("cms-ik.dbc: signals are little endian, inside the DLC, without overlap") {
-  for (const auto& [id, m] : dbc().messages) {
+  for (const auto& entry : dbc().messages) {
+    const auto& m = entry.second;
     std::uint64_t used = 0;
     std::set<std::string> names;
     for (const Signal& s : m.signals) {
@@ -201,7 +204,8 @@ TEST_CASE("cms-ik.dbc: signals are little endian, inside the DLC, without overla
     // Every payload byte is described (SYNC has none).
     CHECK(used == (m.dlc == 8 ? ~0ULL : ((1ULL << (8 * m.dlc)) - 1)));
   }
-  for (const auto& [key, table] : dbc().values) {
+  for (const auto& entry : dbc().values) {
+    const auto& key = entry.first;
     CAPTURE(key.second);
     const auto it = dbc().messages.find(key.first);
     REQUIRE(it != dbc().messages.end());

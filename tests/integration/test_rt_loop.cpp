@@ -160,7 +160,7 @@ TEST_CASE("K consecutive overruns: safe stop to rest, exit code kExitOverruns") 
   const int K = app::LoopSettings{}.max_consecutive_overruns;
   RigSetup s;
   s.run_cycles = 0;  // until stopped
-  s.compute_ns = [K](std::size_t i) -> std::int64_t {
+  s.compute_ns = [=](std::size_t i) -> std::int64_t {
     return i >= 100 && i < 100 + static_cast<std::size_t>(K) ? 13 * kMs : 1 * kMs;
   };
   Rig rig(s);
@@ -181,7 +181,7 @@ TEST_CASE("K-1 overruns, one cycle on time, K-1 again: the count restarts, no st
   const auto n = static_cast<std::size_t>(K - 1);
   RigSetup s;
   s.run_cycles = 200;
-  s.compute_ns = [n](std::size_t i) -> std::int64_t {
+  s.compute_ns = [=](std::size_t i) -> std::int64_t {
     const bool first = i >= 50 && i < 50 + n;
     const bool second = i >= 51 + n && i < 51 + 2 * n;
     return first || second ? 13 * kMs : 1 * kMs;
@@ -306,9 +306,13 @@ class ScriptedStream final : public app::CycleReference {
 }  // namespace
 
 TEST_CASE("stream timeout / start timeout from the reference: rest, then their exit codes") {
-  for (const auto& [state, reason, code] :
+  // Plain variables, not a structured binding: clang 14 cannot capture one in CAPTURE's lambda.
+  for (const auto& row :
        {std::tuple{app::StreamState::TimedOut, app::ExitReason::StreamTimeout, app::kExitStreamTimeout},
         std::tuple{app::StreamState::StartTimedOut, app::ExitReason::StartTimeout, app::kExitStartTimeout}}) {
+    const app::StreamState state = std::get<0>(row);
+    const app::ExitReason reason = std::get<1>(row);
+    const int code = std::get<2>(row);
     CAPTURE(static_cast<int>(state));
     const core::ControllerConfig cfg = core::paper_default();
     const app::Scenario* sc = app::find_scenario("paper-sec5");

@@ -33,6 +33,20 @@ extern char** environ;
 
 namespace {
 
+// AddressSanitizer's runtime intercepts mlockall() and returns 0 without locking (locked shadow
+// memory would be terabytes), so a sanitized cms-ik cannot fail that step; the other steps still can.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kMlockallIntercepted = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kMlockallIntercepted = true;
+#else
+constexpr bool kMlockallIntercepted = false;
+#endif
+#else
+constexpr bool kMlockallIntercepted = false;
+#endif
+
 using cms::test::LogTable;
 using cms::test::TempDir;
 
@@ -247,14 +261,18 @@ TEST_CASE("without the privileges: --realtime-required exits 7 naming the step, 
   CAPTURE(req.err);
   CHECK(req.code == 7);
   CHECK(one_line(req.err));
-  CHECK(contains(req.err, "cms-ik run: --realtime-required: step mlockall(MCL_CURRENT|MCL_FUTURE): "));
+  if (kMlockallIntercepted) {
+    CHECK(contains(req.err, "cms-ik run: --realtime-required: step SCHED_FIFO priority "));
+  } else {
+    CHECK(contains(req.err, "cms-ik run: --realtime-required: step mlockall(MCL_CURRENT|MCL_FUTURE): "));
+  }
   CHECK(contains(req.err, "nothing was moved"));
   CHECK_FALSE(std::filesystem::exists(dir.file("log.csv")));
 
   const Result opt = run_to_end(dir, with({"--realtime"}));
   CAPTURE(opt.err);
   CHECK(opt.code == 0);
-  CHECK(contains(opt.err, "warning: --realtime: step mlockall(MCL_CURRENT|MCL_FUTURE) failed"));
+  if (!kMlockallIntercepted) CHECK(contains(opt.err, "warning: --realtime: step mlockall(MCL_CURRENT|MCL_FUTURE) failed"));
   CHECK(contains(opt.err, "warning: --realtime: step SCHED_FIFO priority " +
                               std::to_string(cms::app::LoopSettings{}.rt_priority) + " failed"));
   CHECK(contains(read_text(dir, "sum.json"), "\"ok\": false"));

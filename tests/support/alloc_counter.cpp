@@ -7,6 +7,24 @@
 #include <cstdlib>
 #include <new>
 
+// Under AddressSanitizer the allocator is not replaced: replacing it would route every heap block
+// around ASan (no overflow, use-after-free or leak checks in exactly the tests that exercise the
+// allocation-free paths), and blocks that ASan's own interceptors allocate (strdup, ...) would
+// reach __libc_free. ASan's allocator hooks count the same calls instead: every operator new/delete
+// form and the C family end in ASan's allocator, which reports each block to them.
+#if defined(__SANITIZE_ADDRESS__)
+#define CMS_ALLOC_COUNTER_HOOKS 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define CMS_ALLOC_COUNTER_HOOKS 1
+#endif
+#endif
+
+#ifdef CMS_ALLOC_COUNTER_HOOKS
+#include <sanitizer/allocator_interface.h>
+#endif
+
+#ifndef CMS_ALLOC_COUNTER_HOOKS
 // glibc's internal entry points: always the real allocator, whatever the
 // program replaces. Declared here because no public header declares them.
 extern "C" {
@@ -18,6 +36,7 @@ void* __libc_memalign(std::size_t alignment, std::size_t size);
 void* __libc_valloc(std::size_t size);
 void* __libc_pvalloc(std::size_t size);
 }
+#endif
 
 namespace {
 
@@ -43,6 +62,16 @@ void note_free(const void* p) noexcept {
   }
 }
 
+#ifdef CMS_ALLOC_COUNTER_HOOKS
+void malloc_hook(const volatile void* /*ptr*/, std::size_t size) { note_alloc(size); }
+void free_hook(const volatile void* ptr) { note_free(const_cast<const void*>(ptr)); }
+
+// Installed before main(), so a scope opened by any later code sees every call.
+struct HookInstaller {
+  HookInstaller() noexcept { __sanitizer_install_malloc_and_free_hooks(malloc_hook, free_hook); }
+};
+const HookInstaller g_hook_installer;
+#else
 void* counted_malloc(std::size_t size) noexcept {
   note_alloc(size);
   return __libc_malloc(size);
@@ -95,6 +124,8 @@ void* new_aligned_nothrow_impl(std::size_t size, std::align_val_t al) noexcept {
   }
 }
 
+#endif  // CMS_ALLOC_COUNTER_HOOKS
+
 }  // namespace
 
 namespace cms::test {
@@ -114,6 +145,7 @@ std::size_t AllocScope::bytes() const noexcept { return g_bytes.load(std::memory
 
 }  // namespace cms::test
 
+#ifndef CMS_ALLOC_COUNTER_HOOKS
 // ---- C allocator -----------------------------------------------------------
 // glibc declares these __THROW, i.e. noexcept in C++: the definitions must match.
 extern "C" {
@@ -183,3 +215,4 @@ void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept 
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { counted_free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { counted_free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { counted_free(p); }
+#endif  // !CMS_ALLOC_COUNTER_HOOKS

@@ -9,7 +9,8 @@ namespace cms::test {
 //! While at least one scope is alive, every allocation and release through
 //! operator new/delete (all forms) and malloc/calloc/realloc/free/aligned_alloc/
 //! posix_memalign/memalign/valloc/pvalloc is counted, from any thread: a stray
-//! allocation on a helper thread must not go unnoticed either.
+//! allocation on a helper thread must not go unnoticed either. Under AddressSanitizer the
+//! allocator stays ASan's and the same calls are counted by its allocator hooks.
 //! Counts are process-wide, so nested scopes each see everything since they began.
 class AllocScope {
  public:

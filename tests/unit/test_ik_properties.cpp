@@ -357,13 +357,17 @@ void run_case(int c, Stats& s, std::vector<double>* trace) {
 }
 
 //! CMS_PROP_CASE=<n> replays one case (e.g. a reported failure) instead of all.
-void case_range(int& first, int& last) {
+//! CMS_PROP_STRIDE=<k> runs every k-th case (the cross presets: qemu is ~20x slower, and the
+//! full set runs on the host; the seeds, and so each case run, are the same).
+void case_range(int& first, int& last, int& stride) {
   first = 0;
   last = kCases;
+  stride = 1;
   if (const char* env = std::getenv("CMS_PROP_CASE")) {
     first = std::atoi(env);
     last = first + 1;
   }
+  if (const char* env = std::getenv("CMS_PROP_STRIDE")) stride = std::max(1, std::atoi(env));
 }
 
 //! Adds b into a (the violation samples are trimmed to 3 per kind afterwards).
@@ -410,7 +414,8 @@ TEST_CASE("the checked bounds are the paper's (Sec. II), not just whatever the c
 TEST_CASE("ik_step property: constraints (4) a-c on every cycle of >= 1000 adversarial random cases") {
   int first = 0;
   int last = 0;
-  case_range(first, last);
+  int stride = 1;
+  case_range(first, last, stride);
   // Cases are independent and fully seeded: two workers (the machine has two
   // cores) change the wall time, never a result.
   constexpr int kWorkers = 2;
@@ -419,8 +424,10 @@ TEST_CASE("ik_step property: constraints (4) a-c on every cycle of >= 1000 adver
   {
     std::array<std::thread, kWorkers> pool;
     for (int w = 0; w < kWorkers; ++w) {
-      pool[static_cast<std::size_t>(w)] = std::thread([w, first, last, &part] {
-        for (int c = first + w; c < last; c += kWorkers) run_case(c, part[static_cast<std::size_t>(w)], nullptr);
+      pool[static_cast<std::size_t>(w)] = std::thread([w, first, last, stride, &part] {
+        for (int c = first + w * stride; c < last; c += kWorkers * stride) {
+          run_case(c, part[static_cast<std::size_t>(w)], nullptr);
+        }
       });
     }
     for (std::thread& t : pool) t.join();
@@ -437,7 +444,7 @@ TEST_CASE("ik_step property: constraints (4) a-c on every cycle of >= 1000 adver
     std::erase_if(s.first, [&](const Violation& v) { return ++shown[v.kind] > 3; });
   }
 
-  MESSAGE("cases " << (last - first) << " x " << kCycles << " cycles = " << s.cycles << " cycles in " << secs
+  MESSAGE("cases " << (last - first + stride - 1) / stride << " (every " << stride << ") x " << kCycles << " cycles = " << s.cycles << " cycles in " << secs
                    << " s wall on " << kWorkers << " threads; ik_step alone "
                    << 1e6 * s.ik_seconds / static_cast<double>(s.cycles) << " us/cycle");
   MESSAGE("references: random_walk " << s.per_kind[0] << ", steps " << s.per_kind[1] << ", sinusoid "
@@ -477,11 +484,10 @@ TEST_CASE("ik_step property: constraints (4) a-c on every cycle of >= 1000 adver
     CAPTURE(kind);
     CHECK(s.count[k] == 0);
   }
-  CHECK(s.cycles >= static_cast<std::size_t>(last - first) * kCycles);
-  if (last - first == kCases) {
-    CHECK(s.cycles >= 2'000'000);
-    CHECK(s.hard_cases > kCases / 2);  // the references really are infeasible
-  }
+  const int n_cases = (last - first + stride - 1) / stride;
+  CHECK(s.cycles >= static_cast<std::size_t>(n_cases) * kCycles);
+  if (stride == 1 && last - first == kCases) CHECK(s.cycles >= 2'000'000);
+  if (n_cases >= 50) CHECK(s.hard_cases > static_cast<std::size_t>(n_cases) / 2);  // really infeasible
 }
 
 TEST_CASE("ik_step is deterministic: same seeded inputs, bit-identical command sequences") {

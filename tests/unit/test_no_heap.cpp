@@ -319,7 +319,9 @@ TEST_CASE("alloc counter: counts every allocation form inside a scope, nothing o
             escape(p);
             ::operator delete(p, std::align_val_t{64});
           }) == once);
+#ifdef __cpp_sized_deallocation  // clang 14 declares the sized forms only with -fsized-deallocation
     CHECK(one([] { void* p = ::operator new(24); escape(p); ::operator delete(p, 24); }) == once);
+#endif
     CHECK(one([] { void* p = std::malloc(32); escape(p); std::free(p); }) == once);
     CHECK(one([] { void* p = std::calloc(4, 8); escape(p); std::free(p); }) == once);
     CHECK(one([] { void* p = std::aligned_alloc(64, 128); escape(p); std::free(p); }) == once);
