@@ -72,6 +72,13 @@ std::string shown(const json& j) {
   return s;
 }
 
+//! A key of the file as a message shows it: JSON's escapes for control characters, so that
+//! a key holding a newline cannot break the one-line message.
+std::string key_text(const std::string& k) {
+  const std::string s = json(k).dump();
+  return s.substr(1, s.size() - 2);
+}
+
 std::string key_msg(std::string_view path, std::string_view value, std::string_view rule) {
   return cat("key '", path, "' = ", value, ": ", rule);
 }
@@ -334,7 +341,7 @@ class DomBuilder final : public nlohmann::json_sax<json> {
     std::string p;
     for (const Frame& f : stack_) {
       if (f.node->is_object()) {
-        if (!f.key.empty() || !p.empty()) p += p.empty() ? f.key : cat(".", f.key);
+        if (!f.key.empty() || !p.empty()) p += p.empty() ? key_text(f.key) : cat(".", key_text(f.key));
       } else {
         p += cat("[", std::to_string(f.index), "]");
       }
@@ -406,7 +413,7 @@ class Reader {
       if (seen_.count(k) == 0) {
         std::string known;
         for (const std::string& s : seen_) known += known.empty() ? s : cat(", ", s);
-        error = cat("key '", section_name_, ".", k, "' is not a known key, expected one of: ", known);
+        error = cat("key '", section_name_, ".", key_text(k), "' is not a known key, expected one of: ", known);
         return;
       }
     }
@@ -783,7 +790,7 @@ Outcome<AppConfig> parse_config(std::string_view text, std::string_view source) 
     const std::string& k = it.key();
     if (std::find_if(std::begin(kSections), std::end(kSections), [&k](const char* s) { return k == s; }) ==
         std::end(kSections)) {
-      return fail(cat(where, "key '", k, "' is not a known key, expected one of: robot, ik, sim_drive, can_drive, loop, stream"));
+      return fail(cat(where, "key '", key_text(k), "' is not a known key, expected one of: robot, ik, sim_drive, can_drive, loop, stream"));
     }
   }
   AppConfig c;

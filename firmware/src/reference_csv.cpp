@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <limits>
 #include <cstring>
 #include <cstdio>
 
@@ -37,6 +39,12 @@ std::vector<Field> split_fields(std::string_view line) {
     start = comma + 1;
   }
   return out;
+}
+
+//! x + a (y - x); when y - x overflows (rows of +-1e308), the form that cannot: (1 - a) x + a y.
+core::Vec6 lerp(const core::Vec6& x, const core::Vec6& y, double a) {
+  const core::Vec6 d = y - x;
+  return d.allFinite() ? core::Vec6(x + a * d) : core::Vec6((1.0 - a) * x + a * y);
 }
 
 std::string_view column_name(std::size_t i) { return i < kBaseCols ? kRefColumns[i] : kRefRateColumns[i - kBaseCols]; }
@@ -178,10 +186,19 @@ RefSample CsvTrajectory::sample(double t_s) const {
   // t_[i] <= t < t_[i+1]
   const auto i = static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t_s) - t_.begin()) - 1;
   const double dt = t_[i + 1] - t_[i];
-  const double a = (t_s - t_[i]) / dt;
-  s.r_d = r_d_[i] + a * (r_d_[i + 1] - r_d_[i]);
-  s.rd_dot = has_rate_columns() ? core::Vec6(rd_dot_[i] + a * (rd_dot_[i + 1] - rd_dot_[i]))
-                                : core::Vec6((r_d_[i + 1] - r_d_[i]) / dt);
+  // Rows 1e308 apart overflow the difference: halve both sides.
+  const double a = std::isfinite(dt) ? (t_s - t_[i]) / dt : (t_s / 2 - t_[i] / 2) / (t_[i + 1] / 2 - t_[i] / 2);
+  s.r_d = lerp(r_d_[i], r_d_[i + 1], a);
+  if (has_rate_columns()) {
+    s.rd_dot = lerp(rd_dot_[i], rd_dot_[i + 1], a);
+  } else {
+    s.rd_dot = (r_d_[i + 1] - r_d_[i]) / dt;
+    // A finite file has finite rates: an overflowing slope (a jump over a subnormal time
+    // step) saturates at the largest double, which the IK clamps like any absurd rate.
+    for (int k = 0; k < core::kTask; ++k) {
+      if (!std::isfinite(s.rd_dot(k))) s.rd_dot(k) = std::copysign(std::numeric_limits<double>::max(), s.rd_dot(k));
+    }
+  }
   return s;
 }
 

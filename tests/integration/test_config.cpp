@@ -590,3 +590,10 @@ TEST_CASE("run --config: a bad file is refused before anything moves; a good one
   CHECK(contains(summary, "\"compensation\": false"));
   CHECK(contains(summary, "\"scaling\": \"closest\""));
 }
+
+TEST_CASE("rejected: a key with control characters is shown escaped, so the message stays one line") {
+  // Caught by fuzz_config's one-line property: the key used to be echoed raw.
+  refuses(R"({"ik": {"a\nb": 1}})", {R"(key 'ik.a\nb' is not a known key)"});
+  refuses(R"({"x\ty": {}})", {R"(key 'x\ty' is not a known key)"});
+  refuses(R"({"ik": {"a\u0001": 1, "a\u0001": 2}})", {R"(key 'ik.a\u0001' appears more than once)"});
+}

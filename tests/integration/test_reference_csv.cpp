@@ -6,6 +6,7 @@
 
 #include <doctest/doctest.h>
 
+#include <limits>
 #include <string>
 
 using cms::app::CsvTrajectory;
@@ -175,4 +176,28 @@ TEST_CASE("a file that cannot be read is named in the message") {
   auto r = load_reference_csv(missing);
   REQUIRE_FALSE(static_cast<bool>(r));
   CHECK(r.error().rfind(missing + ": cannot open", 0) == 0);
+}
+
+TEST_CASE("finite rows at the edge of the double range sample finitely") {
+  // Caught by a property of fuzz_reference_csv: rows 2e308 apart overflowed the interpolation.
+  cms::test::TempDir dir("refcsv");
+  const CsvTrajectory t = load_ok(dir, kHeader +
+                                           "0,1e308,0,3,0,0,0\n"
+                                           "1,-1e308,0,3,0,0,0\n");
+  const RefSample a = t.sample(0.0);
+  CHECK(a.r_d(0) == 1e308);
+  const RefSample m = t.sample(0.5);
+  CHECK(m.r_d(0) == 0.0);  // (1 - a) x + a y, exact here
+  CHECK(m.rd_dot(0) == -std::numeric_limits<double>::max());  // the slope overflows: saturated
+  // Rows a subnormal time step apart: the slope 1 / 5e-324 is beyond any double.
+  const CsvTrajectory s = load_ok(dir, kHeader +
+                                           "0,0,0,3,0,0,0\n"
+                                           "5e-324,1,0,3,0,0,0\n");
+  CHECK(s.sample(0.0).rd_dot(0) == std::numeric_limits<double>::max());
+  // Times 2e308 apart: the interval itself overflows, the interpolant does not.
+  const CsvTrajectory w = load_ok(dir, kHeader +
+                                           "-1e308,0,0,3,0,0,0\n"
+                                           "1e308,2,0,3,0,0,0\n");
+  CHECK(w.sample(0.0).r_d(0) == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK(w.sample(0.0).rd_dot(0) == 0.0);  // 2 over 2e308 s: 0 in doubles
 }

@@ -294,3 +294,18 @@ TEST_CASE("feed and cycle never allocate") {
   for (std::uint64_t k = 0; k < 100; ++k) (void)f.cycle(k, static_cast<double>(k) * kTs);
   CHECK(scope.allocations() == 0U);
 }
+
+TEST_CASE("a rate by differences of finite samples stays finite at the edge of the double range") {
+  // Caught by a property of fuzz_udp_reference: 1e308 then -1e308, 12 ms apart, made rd_dot -inf and the
+  // IK would have rejected every such sample. It saturates at the largest double instead.
+  StreamFilter f{StreamSettings{}};
+  Loop loop{f};
+  REQUIRE(feed(f, dgram(1, 1e308, false), 1.000) == FeedVerdict::Accepted);
+  loop.step();
+  REQUIRE(feed(f, dgram(2, -1e308, false), 1.012) == FeedVerdict::Accepted);
+  const RefSample s = loop.step();
+  REQUIRE(s.valid);
+  CHECK(s.r_d(0) == -1e308);
+  CHECK(s.rd_dot(0) == -std::numeric_limits<double>::max());
+  CHECK(s.rd_dot.tail<5>().isZero());
+}

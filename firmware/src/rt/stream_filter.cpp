@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <span>
 
 namespace cms::app {
@@ -80,6 +81,11 @@ FeedVerdict StreamFilter::feed(const std::uint8_t* data, std::size_t len, bool p
       const double dt = arrival_s - last_arrival_s_;
       if (std::isfinite(dt) && dt >= kMinDifferenceInterval_s) {
         d.rd_dot = (d.r_d - last_.r_d) / dt;
+        // Finite samples 2e308 apart overflow the difference; an accepted sample must stay
+        // finite, so the rate saturates at the largest double (the IK bounds it anyway).
+        for (int i = 0; i < core::kTask; ++i) {
+          if (!std::isfinite(d.rd_dot(i))) d.rd_dot(i) = std::copysign(std::numeric_limits<double>::max(), d.rd_dot(i));
+        }
       } else if (std::isfinite(dt) && dt >= 0.0) {
         d.rd_dot = last_.rd_dot;
       } else {
