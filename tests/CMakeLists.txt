@@ -50,6 +50,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/timing/tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/host_sim/tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/vcan/tests.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/can/tests.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/soak/tests.cmake OPTIONAL)
 if(CMAKE_CROSSCOMPILING)
   include(${CMAKE_CURRENT_SOURCE_DIR}/cross/tests.cmake)
   # Plain add_test() tests that run host programs cannot be held back by cms_add_test: they are
