@@ -14,7 +14,10 @@ the receiver times out: that is the normal end of a streamed run.
 
 import argparse
 import csv
+import json
+import math
 import random
+import signal
 import socket
 import struct
 import sys
@@ -46,14 +49,15 @@ def encode(seq, t_ns, r, rd, flags=FLAG_VELOCITY):
 
 
 class Ramp:
-    """paper-sec5: r0 + t v with v = 0.25 m/s along R (scenarios.cpp)."""
+    """paper-sec5: r0 + t v with v = 0.25 m/s along R (scenarios.cpp), or another speed."""
 
-    def __init__(self, r0):
+    def __init__(self, r0, speed_m_s=SEC5_SPEED_M_S):
         self.r0 = tuple(r0)
+        self.speed_m_s = speed_m_s
         self.duration_s = SEC5_DURATION_S
 
     def sample(self, t):
-        v = (SEC5_SPEED_M_S, 0.0, 0.0, 0.0, 0.0, 0.0)
+        v = (self.speed_m_s, 0.0, 0.0, 0.0, 0.0, 0.0)
         return tuple(a + t * b for a, b in zip(self.r0, v)), v
 
 
@@ -117,6 +121,54 @@ class CsvTrajectory:
         return r, rd
 
 
+# The malformed datagrams of --garbage-rate, in turn, each named by the receiver counter
+# (reference-stream.md) it must land in: every field is right except the one that is wrong, so
+# that exactly that check rejects it.
+GARBAGE_KINDS = ("random", "wrong_size", "bad_magic", "bad_version", "unknown_flags", "bad_crc", "non_finite")
+NON_FINITE = (float("nan"), float("inf"), float("-inf"))
+
+
+def with_crc(body):
+    return body + struct.pack("<I", zlib.crc32(body) & 0xFFFFFFFF)
+
+
+def random_junk(rng):
+    """Random bytes of random length, and the receiver counter they must land in."""
+    junk = bytearray(rng.getrandbits(8) for _ in range(rng.randint(0, 200)))
+    if len(junk) != DATAGRAM_SIZE:
+        return bytes(junk), "wrong_size"
+    if junk[:4] == MAGIC:  # 1 in 2^32: keep the classification exact anyway
+        junk[0] ^= 0xFF
+    return bytes(junk), "bad_magic"
+
+
+def garbage(kind, rng, valid, i):
+    """One malformed datagram of `kind` derived from the valid datagram `valid`, and its counter."""
+    body = bytearray(valid[:-4])
+    if kind == "random":
+        return random_junk(rng)
+    if kind == "wrong_size":
+        # A whole valid datagram one byte short, one byte long, or empty, in turn.
+        return (valid[:-1], valid + b"\0", b"")[i % 3], "wrong_size"
+    if kind == "bad_magic":
+        body[0:4] = b"CMSX"
+        return with_crc(bytes(body)), "bad_magic"
+    if kind == "bad_version":
+        body[4:6] = struct.pack("<H", 2)
+        return with_crc(bytes(body)), "bad_version"
+    if kind == "unknown_flags":
+        body[6:8] = struct.pack("<H", FLAG_VELOCITY | 0x8000)
+        return with_crc(bytes(body)), "unknown_flags"
+    if kind == "bad_crc":
+        return bytes(body) + struct.pack("<I", (zlib.crc32(bytes(body)) ^ 0x5A5A5A5A) & 0xFFFFFFFF), "bad_crc"
+    if kind == "non_finite":
+        # One of the twelve numbers, in turn, NaN, +inf or -inf, with a correct CRC.
+        field = i % 12
+        struct.pack_into("<d", body, 20 + 8 * field, NON_FINITE[i % 3])
+        return with_crc(bytes(body)), "non_finite"
+    raise ValueError(kind)
+
+
 def positive_int(text):
     n = int(text)
     if n < 1:
@@ -138,6 +190,16 @@ def six_floats(text):
     return tuple(float(p) for p in parts)
 
 
+def two_floats(text):
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError("expected FROM,TO (seconds)")
+    lo, hi = float(parts[0]), float(parts[1])
+    if not 0.0 <= lo < hi:
+        raise argparse.ArgumentTypeError(f"expected 0 <= FROM < TO, got {text}")
+    return lo, hi
+
+
 def parse_args(argv):
     p = argparse.ArgumentParser(
         prog="send_reference.py",
@@ -149,6 +211,12 @@ def parse_args(argv):
         "  --replay-old N    after every Nth datagram, a resend of the one 10 sequence numbers back\n"
         "  --stop-after S    go silent S seconds in (exit, or resume with --resume-after)\n"
         "  --jump-m D        add D metres to R from --jump-at on (a discontinuous, untrusted stream)\n"
+        "  --garbage-rate HZ a second stream of malformed datagrams, HZ on average, in a burst before\n"
+        "                    each valid datagram (one wake-up per sample: light on UML's one CPU), each\n"
+        "                    wrong in one way, in turn: random bytes, wrong size, magic, version, flags,\n"
+        "                    CRC, a non-finite number (--garbage-kinds to choose)\n"
+        "--report FILE: what was sent, under the receiver's counter names (summary reference_input),\n"
+        'as JSON: {"sent": {...}, "expect": {"accepted": 250, "bad_crc": 36, "stale_sequence": 0, ...}}.\n'
         "Example: cms-ik run --drive sim --udp 127.0.0.1:5005 &  tools/send_reference.py --port 5005",
     )
     p.add_argument("--host", default="127.0.0.1", help="receiver address (default 127.0.0.1)")
@@ -176,7 +244,26 @@ def parse_args(argv):
                    help="with --stop-after: resume after G seconds of silence (trajectory time runs on)")
     p.add_argument("--jump-m", type=float, default=0.0, metavar="D", help="step of D metres on R (see --jump-at)")
     p.add_argument("--jump-at", type=float, metavar="S", help="time of the --jump-m step (default: half the duration)")
-    p.add_argument("--seed", type=int, default=1, help="random seed of --garbage (default 1)")
+    p.add_argument("--speed", type=float, default=SEC5_SPEED_M_S, metavar="M_S",
+                   help=f"speed of the paper-sec5 ramp along R (default {SEC5_SPEED_M_S}; 0 holds r0)")
+    p.add_argument("--garbage-rate", type=positive_float, metavar="HZ",
+                   help="malformed datagrams per second, between the valid ones (see fault modes)")
+    p.add_argument("--garbage-window", type=two_floats, metavar="FROM,TO",
+                   help="send the --garbage-rate datagrams only from FROM to TO s of trajectory time")
+    p.add_argument("--garbage-kinds", default=",".join(GARBAGE_KINDS), metavar="K1,K2,...",
+                   help="kinds of --garbage-rate, sent in turn (default all: " + ",".join(GARBAGE_KINDS) + ")")
+    p.add_argument("--start-delay", type=float, default=0.0, metavar="S",
+                   help="wait S seconds before the first datagram (a receiver that is still starting)")
+    p.add_argument("--report", metavar="FILE", help="write the counts the receiver should see, as JSON")
+    p.add_argument("--ready-file", metavar="FILE",
+                   help="create FILE once loaded, before waiting for the receiver (a harness starts it then)")
+    p.add_argument("--wait-sync", metavar="IFACE",
+                   help="with --wait-receiver: then also wait for the first CANopen SYNC (ID 0x080) on the "
+                   "SocketCAN interface IFACE, i.e. until the controller's cycle runs (tests on vcan0)")
+    p.add_argument("--wait-receiver", type=positive_float, metavar="S",
+                   help="first wait up to S s until a local socket is bound to --port (/proc/net/udp), so that "
+                   "nothing is sent before the receiver listens; exit 3 if none is")
+    p.add_argument("--seed", type=int, default=1, help="random seed of --garbage and --garbage-rate (default 1)")
     p.add_argument("--quiet", action="store_true", help="no summary line on stderr at the end")
     a = p.parse_args(argv)
     if not 0 < a.port < 65536:
@@ -185,13 +272,78 @@ def parse_args(argv):
         p.error(f"--start-seq {a.start_seq}: expected 0..4294967295")
     if a.resume_after is not None and a.stop_after is None:
         p.error("--resume-after needs --stop-after")
+    kinds = a.garbage_kinds.split(",")
+    bad = [k for k in kinds if k not in GARBAGE_KINDS]
+    if bad or not kinds:
+        p.error(f"--garbage-kinds: unknown {','.join(bad)}; expected some of {','.join(GARBAGE_KINDS)}")
+    a.garbage_kinds = kinds
+    if not (a.start_delay >= 0.0 and math.isfinite(a.start_delay)):
+        p.error(f"--start-delay {a.start_delay}: expected seconds >= 0")
     return a
+
+
+def port_bound(port):
+    """Whether a local UDP socket is bound to `port` (Linux /proc/net/udp and udp6)."""
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        try:
+            with open(table) as f:
+                next(f)
+                for line in f:
+                    local = line.split()[1]  # ADDR:PORT in hex
+                    if int(local.rsplit(":", 1)[1], 16) == port:
+                        return True
+        except (OSError, StopIteration, IndexError, ValueError):
+            continue
+    return False
+
+
+def sync_socket(iface):
+    """A SocketCAN socket that receives only SYNC frames (standard ID 0x080) of `iface`."""
+    s = socket.socket(socket.PF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, struct.pack("=II", 0x080, 0x7FF | socket.CAN_EFF_FLAG))
+    s.bind((iface,))
+    return s
+
+
+def wait_for_sync(s, give_up):
+    """Blocks until a SYNC frame arrives on the sync_socket `s`, or the monotonic time give_up."""
+    left = give_up - time.monotonic()
+    if left <= 0:
+        return False
+    s.settimeout(left)
+    try:
+        s.recv(16)
+        return True
+    except socket.timeout:
+        return False
+
+
+def warm_up(a, rng_seed):
+    """Runs every code path of the send loop once, sending nothing.
+
+    Inside User-Mode Linux the first touch of a page of the interpreter or of a library is a read
+    from the host's file system that holds up the whole (single-CPU) kernel, the controller's
+    cycle included: better all of them before the controller starts than during its run."""
+    rng = random.Random(rng_seed)
+    d = encode(0, time.monotonic_ns(), PAPER_R0, (0.0,) * 6)
+    for i, kind in enumerate(GARBAGE_KINDS):
+        garbage(kind, rng, d, i)
+    random_junk(rng)
+    struct.pack("<I", zlib.crc32(d[:-4]) ^ 0xA5A5A5A5)
+    json.dumps({"x": 1}, indent=1)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.sendto(b"", ("127.0.0.1", 9))  # the discard port: nobody there, the receiver sees nothing
+        except OSError:
+            pass
+    time.sleep(0.001)
+    port_bound(a.port)
 
 
 def main(argv):
     a = parse_args(argv)
     try:
-        traj = CsvTrajectory(a.csv) if a.csv else Ramp(a.r0)
+        traj = CsvTrajectory(a.csv) if a.csv else Ramp(a.r0, a.speed)
     except (OSError, ValueError) as e:
         print(f"send_reference.py: {e}", file=sys.stderr)
         return 2
@@ -200,53 +352,116 @@ def main(argv):
     flags = 0 if a.no_velocity else FLAG_VELOCITY
     rng = random.Random(a.seed)
     period = 1.0 / a.rate
+    g_period = 1.0 / a.garbage_rate if a.garbage_rate else None
     dest = (a.host, a.port)
     sent = {"valid": 0, "bad_crc": 0, "garbage": 0, "replayed": 0}
+    # What the receiver should count, under its summary names (reference_input.counters).
+    expect = {"accepted": 0, "wrong_size": 0, "bad_magic": 0, "bad_version": 0, "unknown_flags": 0, "bad_crc": 0,
+              "non_finite": 0, "stale_sequence": 0}
     history = []  # recent valid datagrams, for --replay-old
 
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-        start = time.monotonic()
-        k = 0  # send slot: trajectory time is k * period, silent slots included
-        n = 0  # datagrams sent: the sequence advances by one per datagram
-        silent_until = None
-        while True:
-            t = k * period
-            if t > duration + 1e-9:
-                break
-            if a.stop_after is not None and t >= a.stop_after and silent_until is None:
-                if a.resume_after is None:
+    def sample(t):
+        r, rd = traj.sample(t)
+        if a.jump_m and t >= jump_at:
+            r = (r[0] + a.jump_m,) + tuple(r[1:])
+        return r, (rd if flags else (0.0,) * 6)
+
+    def sleep_until(when):
+        delay = when - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+
+    # SIGTERM (a test harness ending the sender) still writes the report of what went out.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    can = sync_socket(a.wait_sync) if a.wait_sync and a.wait_receiver else None
+    if a.ready_file:
+        warm_up(a, a.seed)
+        open(a.ready_file, "w").close()
+    if a.wait_receiver:
+        give_up = time.monotonic() + a.wait_receiver
+        while not port_bound(a.port):
+            if time.monotonic() > give_up:
+                print(f"send_reference.py: no receiver bound to UDP port {a.port} after {a.wait_receiver} s",
+                      file=sys.stderr)
+                return 3
+            time.sleep(0.01)
+        if can is not None:
+            synced = wait_for_sync(can, give_up)
+            can.close()  # it would go on queueing every SYNC
+            if not synced:
+                print(f"send_reference.py: no SYNC on {a.wait_sync} within {a.wait_receiver} s", file=sys.stderr)
+                return 3
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            if a.start_delay > 0:
+                time.sleep(a.start_delay)
+            start = time.monotonic()
+            k = 0  # send slot: trajectory time is k * period, silent slots included
+            n = 0  # datagrams sent: the sequence advances by one per datagram
+            g = 0  # --garbage-rate datagrams sent (slot g is due at g * g_period)
+            silent_until = None
+            while True:
+                t = k * period
+                if t > duration + 1e-9:
                     break
-                silent_until = a.stop_after + a.resume_after
-            # Absolute schedule: sending time does not accumulate into drift.
-            delay = start + t - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            k += 1
-            if silent_until is not None and t < silent_until:
-                continue
-            n += 1
-            r, rd = traj.sample(t)
-            if a.jump_m and t >= jump_at:
-                r = (r[0] + a.jump_m,) + tuple(r[1:])
-            dgram = encode(a.start_seq + n - 1, time.monotonic_ns(), r, rd if flags else (0.0,) * 6, flags)
-            if a.corrupt_crc and n % a.corrupt_crc == 0:
-                sock.sendto(dgram[:-4] + struct.pack("<I", (zlib.crc32(dgram[:-4]) ^ 0xA5A5A5A5) & 0xFFFFFFFF), dest)
-                sent["bad_crc"] += 1
-            else:
-                sock.sendto(dgram, dest)
-                sent["valid"] += 1
-            history.append(dgram)
-            del history[:-11]
-            if a.garbage and n % a.garbage == 0:
-                junk = bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 200)))
-                sock.sendto(junk, dest)
-                sent["garbage"] += 1
-            if a.replay_old and n % a.replay_old == 0 and len(history) == 11:
-                sock.sendto(history[0], dest)
-                sent["replayed"] += 1
-    if not a.quiet:
-        print(f"send_reference.py: sent to {a.host}:{a.port}: " + ", ".join(f"{v} {k}" for k, v in sent.items()),
-              file=sys.stderr)
+                if a.stop_after is not None and t >= a.stop_after and silent_until is None:
+                    if a.resume_after is None:
+                        break
+                    silent_until = a.stop_after + a.resume_after
+                silent = silent_until is not None and t < silent_until
+                # The garbage due before this slot (HZ on average), silent with the stream. Sent in one
+                # burst just before the valid datagram rather than each at its own time: one wake-up
+                # per slot keeps the sender's own load (a system call is costly inside UML) low.
+                while g_period is not None and g * g_period < t:
+                    tg = g * g_period
+                    g += 1
+                    if silent_until is not None and tg >= a.stop_after and tg < silent_until:
+                        continue
+                    if a.garbage_window and not a.garbage_window[0] <= tg < a.garbage_window[1]:
+                        continue
+                    r, rd = sample(tg)
+                    kind = a.garbage_kinds[(g - 1) % len(a.garbage_kinds)]
+                    bad, counter = garbage(kind, rng, encode(a.start_seq + n, time.monotonic_ns(), r, rd, flags),
+                                           (g - 1) // len(a.garbage_kinds))
+                    sock.sendto(bad, dest)
+                    expect[counter] += 1
+                    sent["garbage"] += 1
+                # Absolute schedule: sending time does not accumulate into drift.
+                sleep_until(start + t)
+                k += 1
+                if silent:
+                    continue
+                n += 1
+                r, rd = sample(t)
+                dgram = encode(a.start_seq + n - 1, time.monotonic_ns(), r, rd, flags)
+                if a.corrupt_crc and n % a.corrupt_crc == 0:
+                    sock.sendto(dgram[:-4] + struct.pack("<I", (zlib.crc32(dgram[:-4]) ^ 0xA5A5A5A5) & 0xFFFFFFFF),
+                                dest)
+                    sent["bad_crc"] += 1
+                    expect["bad_crc"] += 1
+                else:
+                    sock.sendto(dgram, dest)
+                    sent["valid"] += 1
+                    expect["accepted"] += 1
+                history.append(dgram)
+                del history[:-11]
+                if a.garbage and n % a.garbage == 0:
+                    junk, counter = random_junk(rng)
+                    sock.sendto(junk, dest)
+                    sent["garbage"] += 1
+                    expect[counter] += 1
+                if a.replay_old and n % a.replay_old == 0 and len(history) == 11:
+                    sock.sendto(history[0], dest)
+                    sent["replayed"] += 1
+                    expect["stale_sequence"] += 1
+    finally:
+        if a.report:
+            with open(a.report, "w") as f:
+                json.dump({"sent": sent, "expect": expect}, f, indent=1)
+                f.write("\n")
+        if not a.quiet:
+            print(f"send_reference.py: sent to {a.host}:{a.port}: " + ", ".join(f"{v} {k}" for k, v in sent.items()),
+                  file=sys.stderr)
     return 0
 
 

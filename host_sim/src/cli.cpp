@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 #include <set>
+#include <tuple>
 #include <vector>
 
 namespace cms::host_sim {
@@ -30,6 +31,8 @@ constexpr Spec kSpecs[] = {
     {"--log", true, false},            {"--ready-file", true, false},  {"--exit-after-idle", true, false},
     {"--quiet", false, false},         {"--help", false, false},       {"--priority", true, false},
     {"--sync-watchdog-periods", true, false}, {"--stop-tpdo", true, true}, {"--max-drop-burst", true, false},
+    {"--silent-node", true, true},     {"--fault-statusword", true, true}, {"--duplicate-tpdo", true, false},
+    {"--reorder-tpdo", true, false},
 };
 
 const Spec* find_spec(std::string_view name) {
@@ -138,13 +141,24 @@ fault injection (T = seconds after the first SYNC; NODE = node-ID; INDEX, CODE h
                            skipped and the frame sent, so fewer are dropped than asked (the
                            summary tells how many). Independent drops of 0.1 miss 3 in a
                            row, the protocol's bus fault, once per ~1000 cycles and node
-  --delay-tpdo-ms MS       send every TPDO1 MS milliseconds after its SYNC, 0..1000 (default 0)
+  --delay-tpdo-ms MS[@T]   send every TPDO1 MS milliseconds after its SYNC, 0..1000 (default 0);
+                           with @T only from T on
   --no-heartbeat NODE@T    NODE stops heartbeating at T; repeatable
   --stop-tpdo NODE@T       NODE sends no TPDO1 from T on (heartbeats and the rest go on);
                            repeatable, once per node
   --emcy NODE@T[:CODE]     NODE raises EMCY CODE at T and goes to fault (default CODE FF00);
                            repeatable
   --silent-at T            from T on no node sends any frame
+  --silent-node NODE@T     NODE sends no frame at all from T seconds after POWER-ON on (0: not
+                           even its boot-up); it still runs, unheard; repeatable
+  --fault-statusword NODE@T
+                           NODE goes to fault at T without an EMCY: only the statusword 0x0008
+                           of its TPDO1 shows it; repeatable
+  --duplicate-tpdo FRACTION
+                           each TPDO1 is sent twice, back to back, with this probability
+  --reorder-tpdo FRACTION  with this probability per SYNC the TPDO1 go out in reverse node
+                           order, and per node and SYNC its TPDO1 is held back and sent after
+                           the next SYNC, before that SYNC's own (never two SYNCs in a row)
   --no-boot NODE           NODE never boots: no boot-up, heartbeat or SDO answer; repeatable
   --sdo-abort NODE:INDEX[:CODE]
                            NODE answers every SDO write to INDEX with abort CODE (default
@@ -187,7 +201,7 @@ CliParse parse_cli(std::span<const std::string_view> args) {
   CliOptions& o = out.options;
   o.robot = sim_robot_config(core::paper_default(), core::paper_q0());
   std::set<std::string_view> seen;
-  std::vector<NodeAt> no_heartbeat, emcy, stop_tpdo;
+  std::vector<NodeAt> no_heartbeat, emcy, stop_tpdo, silent_node, fault_statusword;
   std::vector<std::uint64_t> no_boot;
   std::vector<NodeIndex> sdo_abort;
   std::vector<NodeUnits> units;
@@ -297,9 +311,14 @@ CliParse parse_cli(std::span<const std::string_view> args) {
       if (!s) return fail(bad(n, v, "a non-negative integer"));
       o.robot.faults.seed = *s;
     } else if (n == "--delay-tpdo-ms") {
-      const auto ms = number(v);
-      if (!ms || *ms < 0.0 || *ms > 1000.0) return fail(bad(n, v, "milliseconds in 0..1000"));
+      const std::size_t at = v.find('@');
+      const auto ms = number(v.substr(0, at));
+      const auto from = at == std::string_view::npos ? std::optional<double>(0.0) : number(v.substr(at + 1));
+      if (!ms || *ms < 0.0 || *ms > 1000.0 || !from || *from < 0.0) {
+        return fail(bad(n, v, "MS[@T]: milliseconds in 0..1000, from T >= 0 s after the first SYNC"));
+      }
       o.robot.faults.delay_tpdo_ns = std::llround(*ms * 1e6);
+      o.robot.faults.delay_tpdo_at_s = *from;
     } else if (n == "--no-heartbeat") {
       NodeAt r{};
       if (!node_at(v, false, r)) return fail(bad(n, v, "NODE@T (node-ID, seconds >= 0 after the first SYNC)"));
@@ -308,6 +327,16 @@ CliParse parse_cli(std::span<const std::string_view> args) {
       NodeAt r{};
       if (!node_at(v, false, r)) return fail(bad(n, v, "NODE@T (node-ID, seconds >= 0 after the first SYNC)"));
       stop_tpdo.push_back(r);
+    } else if (n == "--silent-node" || n == "--fault-statusword") {
+      NodeAt r{};
+      const char* when = n == "--silent-node" ? "NODE@T (node-ID, seconds >= 0 after power-on)"
+                                              : "NODE@T (node-ID, seconds >= 0 after the first SYNC)";
+      if (!node_at(v, false, r)) return fail(bad(n, v, when));
+      (n == "--silent-node" ? silent_node : fault_statusword).push_back(r);
+    } else if (n == "--duplicate-tpdo" || n == "--reorder-tpdo") {
+      const auto f = number(v);
+      if (!f || *f < 0.0 || *f > 1.0) return fail(bad(n, v, "a fraction in [0, 1]"));
+      (n == "--duplicate-tpdo" ? o.robot.faults.duplicate_tpdo_fraction : o.robot.faults.reorder_tpdo_fraction) = *f;
     } else if (n == "--max-drop-burst") {
       const auto b = whole(v);
       if (!b || *b < 1 || *b > std::numeric_limits<std::uint32_t>::max()) {
@@ -414,6 +443,17 @@ CliParse parse_cli(std::span<const std::string_view> args) {
       return fail(m);
     }
     at = r.t_s;
+  }
+  for (const auto& [option, list, times] :
+       {std::tuple{"--silent-node", &silent_node, &f.silent_node_at_s},
+        std::tuple{"--fault-statusword", &fault_statusword, &f.fault_statusword_at_s}}) {
+    for (const NodeAt& r : *list) {
+      int j = 0;
+      if (!joint(option, r.node, j, err)) return fail(err);
+      double& at = (*times)[static_cast<std::size_t>(j)];
+      if (at >= 0.0) return fail(std::string(option) + ": node " + std::to_string(r.node) + " given twice");
+      at = r.t_s;
+    }
   }
   for (const NodeAt& r : emcy) {
     int j = 0;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <initializer_list>
 #include <limits>
 
 namespace cms::host_sim {
@@ -89,6 +90,10 @@ bool validate(const SimRobotConfig& c, char* why, std::size_t n) noexcept {
     say(why, n, "TPDO drop fraction %g: expected a fraction in [0, 1]", f.drop_tpdo_fraction);
     return false;
   }
+  if (!(std::isfinite(f.delay_tpdo_at_s) && f.delay_tpdo_at_s >= 0.0)) {
+    say(why, n, "TPDO delay start %g s: expected >= 0", f.delay_tpdo_at_s);
+    return false;
+  }
   if (f.delay_tpdo_ns < 0 || f.delay_tpdo_ns > kMaxTpdoDelayNs) {
     say(why, n, "TPDO delay %.3f ms: expected 0..%.0f ms", static_cast<double>(f.delay_tpdo_ns) * 1e-6,
         static_cast<double>(kMaxTpdoDelayNs) * 1e-6);
@@ -121,6 +126,19 @@ bool validate(const SimRobotConfig& c, char* why, std::size_t n) noexcept {
     if (e.code == hal::canopen::kEmcyNoError) {
       say(why, n, "EMCY injection for node %d: code 0x0000 is the error reset, not an error",
           c.node_base + e.joint);
+      return false;
+    }
+  }
+  for (const double frac : {f.duplicate_tpdo_fraction, f.reorder_tpdo_fraction}) {
+    if (!(std::isfinite(frac) && frac >= 0.0 && frac <= 1.0)) {
+      say(why, n, "TPDO duplicate/reorder fraction %g: expected a fraction in [0, 1]", frac);
+      return false;
+    }
+  }
+  for (int j = 0; j < kNodes; ++j) {
+    if (!time_ok(f.silent_node_at_s[static_cast<std::size_t>(j)]) ||
+        !time_ok(f.fault_statusword_at_s[static_cast<std::size_t>(j)])) {
+      say(why, n, "joint %d: silent-node or fault-statusword time is not finite", j + 1);
       return false;
     }
   }

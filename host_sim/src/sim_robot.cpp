@@ -86,6 +86,7 @@ SimRobot::SimRobot(hal::CanBus& bus, hal::MonoClock& clock, const SimRobotConfig
   if (!valid_) return;
   config_error_[0] = '\0';
   rng_ = cfg_.faults.seed;
+  rng_order_ = cfg_.faults.seed ^ 0xD1B54A32D192ED03ULL;
   hal::SimDriveConfig plant;
   plant.Ts_s = cfg_.Ts_s;
   plant.delay_s = cfg_.delay_s;
@@ -132,6 +133,11 @@ bool SimRobot::after(double at_s, std::int64_t now) const noexcept {
 
 bool SimRobot::silent(std::int64_t now) const noexcept { return after(cfg_.faults.silent_at_s, now); }
 
+bool SimRobot::node_silent(int j, std::int64_t now) const noexcept {
+  const double at_s = cfg_.faults.silent_node_at_s[static_cast<std::size_t>(j)];
+  return at_s >= 0.0 && powered_ && now >= power_on_ns_ + std::llround(at_s * kNsPerS);
+}
+
 bool SimRobot::heartbeat_stopped(int j, std::int64_t now) const noexcept {
   return after(cfg_.faults.no_heartbeat_at_s[static_cast<std::size_t>(j)], now);
 }
@@ -174,8 +180,19 @@ double SimRobot::draw() noexcept {
   return static_cast<double>(z >> 11) * 0x1.0p-53;
 }
 
+double SimRobot::draw_order() noexcept {
+  rng_order_ += 0x9E3779B97F4A7C15ULL;
+  std::uint64_t z = rng_order_;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
 bool SimRobot::send(const hal::CanFrame& f, std::int64_t now) noexcept {
-  if (silent(now)) {
+  // Every frame the robot sends is one of its nodes' (the node-ID in the low 7 bits).
+  const int from = joint_of(static_cast<std::uint8_t>(f.id & 0x7FU));
+  if (silent(now) || (from >= 0 && node_silent(from, now))) {
     ++stats_.frames_suppressed;
     return false;
   }
@@ -484,7 +501,7 @@ bool SimRobot::check_target(Node& n, int j, double target, std::int64_t now) noe
 }
 
 void SimRobot::fault(Node& n, std::uint16_t code, std::uint8_t reg, const std::uint8_t* vendor4, std::int64_t now,
-                     const char* why) noexcept {
+                     const char* why, bool emcy) noexcept {
   // The drive holds where it is (the plant freezes at its current position).
   if (n.following) n.plant->disable();
   n.following = false;
@@ -493,8 +510,12 @@ void SimRobot::fault(Node& n, std::uint16_t code, std::uint8_t reg, const std::u
   n.error_register = reg;
   n.last_emcy = code;
   ++stats_.faults;
-  std::snprintf(n.fault_text.data(), n.fault_text.size(), "%s: EMCY 0x%04X (%s)", why, code, co::emcy_text(code));
-  if (emcy_allowed(n.nmt)) {
+  if (!emcy) {
+    std::snprintf(n.fault_text.data(), n.fault_text.size(), "%s", why);
+  } else {
+    std::snprintf(n.fault_text.data(), n.fault_text.size(), "%s: EMCY 0x%04X (%s)", why, code, co::emcy_text(code));
+  }
+  if (emcy && emcy_allowed(n.nmt)) {
     hal::CanFrame f = co::encode_emcy(n.id, code, reg);
     if (vendor4 != nullptr) std::memcpy(&f.data[3], vendor4, 4);
     if (send(f, now)) ++stats_.emcys_sent;
@@ -563,10 +584,19 @@ void SimRobot::send_tpdo(Node& n, std::int64_t now) noexcept {
   // One draw per TPDO1 due, whatever becomes of it: the drops of every other node are
   // the same with or without --stop-tpdo, and --max-drop-burst only removes drops.
   const bool drawn = inj.drop_tpdo_fraction > 0.0 && draw() < inj.drop_tpdo_fraction;
+  // Their own stream, a draw per TPDO1 due for each option given: same seed, same frames.
+  const bool hold = inj.reorder_tpdo_fraction > 0.0 && draw_order() < inj.reorder_tpdo_fraction;
+  const bool twice = inj.duplicate_tpdo_fraction > 0.0 && draw_order() < inj.duplicate_tpdo_fraction;
+  const bool held_before = n.held;
+  n.held = false;
   if (tpdo_stopped(j, now)) {
+    if (held_before) tpdo_withheld(n, now);
     tpdo_withheld(n, now);
     return;
   }
+  // The one held back at the previous SYNC: after this SYNC (and after the TPDO1 of the nodes
+  // sent before this one), right before this SYNC's own.
+  if (held_before) emit_tpdo(n.held_frame, now);
   if (drawn) {
     if (inj.max_drop_burst == 0 || n.drop_run < inj.max_drop_burst) {
       ++n.drop_run;
@@ -576,17 +606,31 @@ void SimRobot::send_tpdo(Node& n, std::int64_t now) noexcept {
     ++stats_.drops_skipped;  // one more would exceed the burst: sent instead
   }
   n.drop_run = 0;
-  if (inj.delay_tpdo_ns > 0) {
+  if (hold && !held_before) {
+    n.held = true;
+    n.held_frame = f;
+    ++stats_.tpdos_held_back;
+    return;
+  }
+  emit_tpdo(f, now);
+  if (twice && emit_tpdo(f, now)) ++stats_.tpdos_duplicated;
+}
+
+bool SimRobot::emit_tpdo(const hal::CanFrame& f, std::int64_t now) noexcept {
+  const FaultInjection& inj = cfg_.faults;
+  if (inj.delay_tpdo_ns > 0 && after(inj.delay_tpdo_at_s, now)) {
     if (pending_size_ == kTpdoQueue) {
       ++stats_.tpdos_dropped;
-      return;
+      return false;
     }
     pending_[(pending_head_ + pending_size_) % kTpdoQueue] = PendingTpdo{now + inj.delay_tpdo_ns, f};
     ++pending_size_;
     ++stats_.tpdos_delayed;
-    return;
+    return true;
   }
-  if (send(f, now)) ++stats_.tpdos_sent;
+  if (!send(f, now)) return false;
+  ++stats_.tpdos_sent;
+  return true;
 }
 
 void SimRobot::on_sync(std::int64_t now) noexcept {
@@ -600,8 +644,12 @@ void SimRobot::on_sync(std::int64_t now) noexcept {
   rec.t_ns = now;
   rec.sync = stats_.syncs - 1;
   for (int j = 0; j < kNodes; ++j) sync_node(nodes_[static_cast<std::size_t>(j)], j, now, rec);
-  // Sampled at the SYNC, sent right after it (transmission type 1), in node order.
-  for (Node& n : nodes_) {
+  // Sampled at the SYNC, sent right after it (transmission type 1), in node order
+  // (--reorder-tpdo: now and then in reverse).
+  const bool reverse = cfg_.faults.reorder_tpdo_fraction > 0.0 && draw_order() < cfg_.faults.reorder_tpdo_fraction;
+  if (reverse) ++stats_.syncs_reversed;
+  for (int k = 0; k < kNodes; ++k) {
+    Node& n = nodes_[static_cast<std::size_t>(reverse ? kNodes - 1 - k : k)];
     if (n.alive && n.nmt == NmtState::Operational) send_tpdo(n, now);
   }
   if (observer_ != nullptr) observer_->on_sync(rec);
@@ -621,6 +669,22 @@ void SimRobot::produce(std::int64_t now) noexcept {
     emcy_done_[i] = true;
     Node& n = nodes_[static_cast<std::size_t>(e.joint)];
     if (n.alive) fault(n, e.code, kErrRegGeneric, nullptr, now, "injected EMCY (--emcy)");
+  }
+  for (int j = 0; j < kNodes; ++j) {
+    Node& n = nodes_[static_cast<std::size_t>(j)];
+    if (!n.fault_statusword_done && after(inj.fault_statusword_at_s[static_cast<std::size_t>(j)], now)) {
+      n.fault_statusword_done = true;
+      // No EMCY: the statusword of its next TPDO1 is all the master hears.
+      if (n.alive) {
+        fault(n, co::kEmcyInjected, kErrRegGeneric, nullptr, now,
+              "injected fault (--fault-statusword): statusword 0x0008, no EMCY sent", false);
+      }
+    }
+    if (!n.silent_logged && node_silent(j, now)) {
+      n.silent_logged = true;
+      event(now, n.id, "node %u falls silent (--silent-node): no frame from it from now on",
+            static_cast<unsigned>(n.id));
+    }
   }
   for (Node& n : nodes_) {
     if (!n.alive || !n.watchdog_armed) continue;
@@ -729,6 +793,10 @@ std::int64_t SimRobot::next_event_ns() const noexcept {
   if (known) {
     for (std::size_t i = 0; i < inj.n_emcy; ++i) {
       if (!emcy_done_[i]) earliest(at_ns(inj.emcy[i].at_s));
+    }
+    for (std::size_t j = 0; j < static_cast<std::size_t>(kNodes); ++j) {
+      const double at = inj.fault_statusword_at_s[j];
+      if (at >= 0.0 && !nodes_[j].fault_statusword_done) earliest(at_ns(at));
     }
     if (!silent_logged_ && inj.silent_at_s >= 0.0) earliest(at_ns(inj.silent_at_s));
   }

@@ -50,7 +50,13 @@ std::string summary_text(const SimRobot& robot, const hal::CanBusStats& bus) {
   t += num(s.tpdos_stopped);
   t += " withheld by --stop-tpdo, ";
   t += num(s.tpdos_delayed);
-  t += " delayed; ";
+  t += " delayed, ";
+  t += num(s.tpdos_duplicated);
+  t += " duplicated, ";
+  t += num(s.tpdos_held_back);
+  t += " held back past the next SYNC and ";
+  t += num(s.syncs_reversed);
+  t += " SYNCs in reverse node order by --reorder-tpdo; ";
   t += num(s.boot_ups);
   t += " boot-ups, ";
   t += num(s.heartbeats_sent);
@@ -87,7 +93,7 @@ std::string summary_text(const SimRobot& robot, const hal::CanBusStats& bus) {
   t += num(s.foreign_frames);
   t += " foreign frames, ";
   t += num(s.frames_suppressed);
-  t += " frames suppressed by --silent-at, ";
+  t += " frames suppressed by --silent-at/--silent-node, ";
   t += num(s.tx_failures);
   t += " send failures; bus: ";
   t += num(bus.frames_sent);

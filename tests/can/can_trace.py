@@ -7,6 +7,22 @@ Reads the trace (what was on the wire, independent of the controller's own log) 
   --limits CFG    every RPDO1 target is inside the joint limits and no step between successive
                   targets of a node exceeds Ts * qd_max (CFG: `cms-ik config --dump` JSON)
   --no-target-after-fault   no RPDO1 with controlword 0x000F after the first EMCY or quick stop
+  --quick-stop    the fault reaction: every node got RPDO1 quick stop (0x0002) holding its last
+                  target, and nothing with 0x000F came after it
+  --nothing-moved a start-up failure: no NMT start and no RPDO1 at all on the wire
+  --silent-node N node N sent no frame at all
+  --sync-watchdog MS   the controller died: after the last SYNC at most its cycle's RPDO1; every node sent
+                  EMCY 0x8250 (SYNC watchdog) within MS ms of it; with --host-sim-out FILE also
+                  cms-host-sim's summary: 6 SYNC watchdog trips, each node in quick stop
+  --partial-log CSV    a run log cut short (SIGKILL): it has cycles, and the targets of its last
+                  one are an operation-enabled RPDO1 batch on the wire (nothing logged unsent)
+  --run-log CSV --summary JSON [--fault-at S] [--fault-text TEXT]
+                  the run log and summary are complete: the summary parses, names the fault
+                  (TEXT in drive.fault_reason) and wrote every row (none dropped); the log's
+                  cycles are contiguous on the Ts grid; the targets of its last cycle are the
+                  last operation-enabled RPDO1 on the wire; and that cycle is at or after the
+                  fault time (S s after the first SYNC on the wire, cms-host-sim's time base)
+                  minus two cycles
 Prints what it found; exit 1 with the reasons when a check fails, 2 on bad input.
 """
 import argparse
@@ -186,6 +202,214 @@ def check_after_fault(frames, base, problems, report):
                       + "no operation-enabled target after it")
 
 
+def rpdo_batches(frames, base):
+    """The RPDO1 of the trace grouped per SYNC period: [(t_first, cw, {node: counts})]."""
+    out, cur = [], None
+    for t, cob, data in frames:
+        k, node = kind(cob, base)
+        if k == "sync":
+            cur = None
+        elif k == "rpdo" and len(data) == 6:
+            cw = int.from_bytes(data[0:2], "little")
+            if cur is None or cur[1] != cw or node in cur[2]:
+                cur = (t, cw, {})
+                out.append(cur)
+            cur[2][node] = int.from_bytes(data[2:6], "little", signed=True)
+    return out
+
+
+def check_quick_stop(frames, base, problems, report):
+    last_target, qs = {}, {}
+    for t, cob, data in frames:
+        k, node = kind(cob, base)
+        if k != "rpdo" or len(data) != 6:
+            continue
+        cw = int.from_bytes(data[0:2], "little")
+        counts = int.from_bytes(data[2:6], "little", signed=True)
+        if cw == 0x0002 and node not in qs:
+            qs[node] = t
+            if node in last_target and counts != last_target[node]:
+                problems.append(f"node {node}: quick stop at {t:.6f} with target {counts}, not its last target "
+                                f"{last_target[node]}")
+        elif cw == 0x000F and qs:
+            problems.append(f"node {node}: RPDO1 0x000F at {t:.6f} after the quick stop")
+            return
+        if cw != 0x0002:
+            last_target[node] = counts
+    missing = [n for n in NODES if n not in qs]
+    if missing:
+        problems.append(f"no quick stop (RPDO1 controlword 0x0002) to nodes {missing}")
+    else:
+        report.append(f"quick stop: all six nodes at {min(qs.values()):.6f}..{max(qs.values()):.6f}, "
+                      "each holding its last target")
+
+
+def check_nothing_moved(frames, base, problems, report):
+    starts = [t for t, cob, data in frames if cob == 0x000 and len(data) == 2 and data[0] == 0x01]
+    rpdos = [t for t, cob, data in frames if kind(cob, base)[0] == "rpdo"]
+    if starts:
+        problems.append(f"NMT start on the wire at {starts[0]:.6f}")
+    if rpdos:
+        problems.append(f"{len(rpdos)} RPDO1 on the wire, the first at {rpdos[0]:.6f}")
+    if not starts and not rpdos:
+        report.append("nothing moved: no NMT start and no RPDO1 on the wire")
+
+
+def check_silent_node(frames, base, node, problems, report):
+    heard = [(t, cob) for t, cob, _ in frames if cob >= 0 and kind(cob, base)[1] == node
+             and kind(cob, base)[0] in ("emcy", "tpdo", "sdo_tx", "hb")]
+    if heard:
+        problems.append(f"node {node} sent {len(heard)} frames, the first {heard[0][1]:03X} at {heard[0][0]:.6f}")
+    else:
+        report.append(f"node {node}: silent (no frame from it in the trace)")
+
+
+def check_sync_watchdog(frames, base, ms, problems, report):
+    syncs = [t for t, cob, _ in frames if cob == 0x080]
+    if not syncs:
+        problems.append("no SYNC in the trace")
+        return
+    last = syncs[-1]
+    # The RPDO1 of the last cycle (at most one per node) follow its SYNC; nothing else does.
+    late = [kind(cob, base)[1] for t, cob, _ in frames if t > last and kind(cob, base)[0] == "rpdo"]
+    if len(late) != len(set(late)):
+        problems.append(f"{len(late)} RPDO1 after the last SYNC ({last:.6f}), more than one cycle's")
+    trips = {}
+    for t, cob, data in frames:
+        k, node = kind(cob, base)
+        if k == "emcy" and t > last and len(data) >= 2 and int.from_bytes(data[0:2], "little") == 0x8250:
+            trips.setdefault(node, t)
+    for node in NODES:
+        if node not in trips:
+            problems.append(f"node {node}: no EMCY 0x8250 (SYNC watchdog) after the last SYNC at {last:.6f}")
+        elif trips[node] - last > ms / 1e3:
+            problems.append(f"node {node}: EMCY 0x8250 {1e3 * (trips[node] - last):.1f} ms after the last SYNC, "
+                            f"more than {ms} ms")
+    if len(trips) == 6:
+        report.append(f"SYNC watchdog: last SYNC at {last:.6f}, EMCY 0x8250 from all six nodes "
+                      f"{1e3 * (min(trips.values()) - last):.1f}..{1e3 * (max(trips.values()) - last):.1f} ms after it")
+
+
+def check_host_sim_watchdog(path, problems, report):
+    try:
+        text = open(path).read()
+    except OSError as e:
+        problems.append(f"cms-host-sim output {path}: {e}")
+        return
+    summary = [line for line in text.splitlines() if "cms-host-sim summary:" in line]
+    if not summary:
+        problems.append(f"{path}: no cms-host-sim summary")
+        return
+    m = re.search(r"(\d+) SYNC watchdog trips", summary[-1])
+    nodes = set(re.findall(r"node ([1-6]): no SYNC for [^;]*quick stop", summary[-1]))
+    if not m or int(m.group(1)) != 6 or len(nodes) != 6:
+        problems.append(f"cms-host-sim summary: {m.group(0) if m else 'no watchdog count'}, nodes in quick stop "
+                        f"by the watchdog {sorted(nodes)}; all six expected")
+    else:
+        report.append("cms-host-sim: 6 SYNC watchdog trips, every node quick-stopped by it")
+
+
+def check_partial_log(frames, base, cfg, log_path, problems, report):
+    import csv
+    import math
+    try:
+        with open(log_path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        problems.append(f"run log {log_path}: {e}")
+        return
+    cd = cfg["can_drive"]
+    last = None
+    for r in reversed(rows):
+        try:
+            q = [float(r[f"target{j}_rad"]) for j in range(1, 7)]
+        except (KeyError, ValueError, TypeError):  # TypeError: a row cut short (SIGKILL)
+            continue
+        if all(math.isfinite(x) for x in q):
+            last = (float(r["t_s"]), q)
+            break
+    if last is None:
+        problems.append(f"run log {log_path}: no cycle with targets ({len(rows)} rows)")
+        return
+    want = {n: round(cd["zero_offset_counts"][n - 1] + cd["sign"][n - 1] * last[1][n - 1] * cd["counts_per_rad"][n - 1])
+            for n in NODES}
+    enabled = [b for b in rpdo_batches(frames, base) if b[1] == 0x000F and len(b[2]) == 6]
+    hits = [i for i, b in enumerate(enabled) if all(abs(b[2][n] - want[n]) <= 1 for n in NODES)]
+    if not hits:
+        problems.append(f"run log: the targets of its last cycle (t = {last[0]} s) were never on the wire")
+    else:
+        report.append(f"run log cut short: {len(rows)} rows, its last cycle (t = {last[0]:.3f} s) is on the wire, "
+                      f"{len(enabled) - 1 - hits[-1]} later cycles on the wire are not in it")
+
+
+def check_run_log(frames, base, cfg, log_path, summary_path, fault_at, fault_text, problems, report):
+    import csv
+    import math
+    try:
+        with open(summary_path) as f:
+            s = json.load(f)
+    except (OSError, ValueError) as e:
+        problems.append(f"summary {summary_path}: {e}")
+        return
+    drive, loop = s.get("drive", {}), s.get("loop", {})
+    if fault_text is not None and fault_text not in drive.get("fault_reason", ""):
+        problems.append(f"summary drive.fault_reason {drive.get('fault_reason')!r} does not name {fault_text!r}")
+    try:
+        with open(log_path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        problems.append(f"run log {log_path}: {e}")
+        return
+    if loop.get("log_records_dropped", 0) != 0:
+        problems.append(f"summary: {loop['log_records_dropped']} log records dropped")
+    if loop.get("log_records_written") != len(rows):
+        problems.append(f"summary: {loop.get('log_records_written')} log records written, the log has {len(rows)} rows")
+    if not rows:
+        if fault_at is not None:
+            problems.append("the run log has no rows")
+        return
+    ts = cfg["ik"]["Ts_s"]
+    for a, b in zip(rows, rows[1:]):
+        gap = (float(b["t_s"]) - float(a["t_s"])) / ts
+        want = 1 + int(a.get("skipped_periods", "0") or 0)  # an overrun row counts the periods it skipped
+        if abs(gap - want) > 1e-3:
+            problems.append(f"run log: cycle {a['t_s']} -> {b['t_s']} s is {gap:.3f} periods, "
+                            f"{want} expected (skipped_periods)")
+            break
+    # The last logged cycle with targets must be the last operation-enabled RPDO1 batch on the wire.
+    cd = cfg["can_drive"]
+    last = None
+    for r in reversed(rows):
+        try:
+            q = [float(r[f"target{j}_rad"]) for j in range(1, 7)]
+        except (KeyError, ValueError, TypeError):  # TypeError: a row cut short (SIGKILL)
+            continue
+        if all(math.isfinite(x) for x in q):
+            last = (float(r["t_s"]), q)
+            break
+    enabled = [b for b in rpdo_batches(frames, base) if b[1] == 0x000F and len(b[2]) == 6]
+    if last is None or not enabled:
+        problems.append("no logged cycle with targets" if last is None else "no operation-enabled RPDO1 batch on the wire")
+        return
+    t_wire, _, counts = enabled[-1]
+    want = {n: round(cd["zero_offset_counts"][n - 1] + cd["sign"][n - 1] * last[1][n - 1] * cd["counts_per_rad"][n - 1])
+            for n in NODES}
+    if any(abs(want[n] - counts[n]) > 1 for n in NODES):
+        problems.append(f"run log: the targets of its last cycle (t = {last[0]} s) are not the last RPDO1 batch on "
+                        f"the wire (at {t_wire:.6f}): log {want}, wire {counts}: the log ends early")
+        return
+    report.append(f"run log: {len(rows)} contiguous cycles, the last (t = {last[0]:.3f} s) is the last RPDO1 "
+                  f"batch on the wire at {t_wire:.6f}; summary complete ({loop.get('log_records_written')} rows)")
+    if fault_at is not None:
+        syncs = [t for t, cob, _ in frames if cob == 0x080]
+        t_fault = syncs[0] + fault_at
+        if t_wire < t_fault - 2 * ts:
+            problems.append(f"run log ends at {t_wire:.6f}, {t_fault - t_wire:.3f} s before the fault at "
+                            f"{t_fault:.6f} ({fault_at} s after the first SYNC)")
+        else:
+            report.append(f"fault injected at {t_fault:.6f}: the log's last cycle is {t_wire - t_fault:+.3f} s from it")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("trace")
@@ -196,7 +420,20 @@ def main():
     ap.add_argument("--period-ms", type=float, default=12.0)
     ap.add_argument("--heartbeat-ms", type=float, default=100.0)
     ap.add_argument("--tolerance-rad", type=float, default=1e-6, help="one count plus rounding (default 1e-6)")
+    ap.add_argument("--quick-stop", action="store_true")
+    ap.add_argument("--nothing-moved", action="store_true")
+    ap.add_argument("--silent-node", type=int, action="append", default=[])
+    ap.add_argument("--sync-watchdog", type=float, metavar="MS")
+    ap.add_argument("--run-log")
+    ap.add_argument("--summary")
+    ap.add_argument("--config", help="cms-ik config --dump JSON (default: the --limits one)")
+    ap.add_argument("--fault-at", type=float)
+    ap.add_argument("--fault-text")
+    ap.add_argument("--host-sim-out")
+    ap.add_argument("--partial-log")
     a = ap.parse_args()
+    if a.run_log and not a.summary:
+        ap.error("--run-log needs --summary")
     frames = parse(a.trace)
     problems, report = [], []
     report.append(f"trace: {len(frames)} frames over {frames[-1][0] - frames[0][0]:.2f} s" if frames else "trace: empty")
@@ -210,6 +447,26 @@ def main():
                 check_limits(frames, a.node_base, json.load(f), problems, report, a.tolerance_rad)
         if a.no_target_after_fault:
             check_after_fault(frames, a.node_base, problems, report)
+        if a.quick_stop:
+            check_quick_stop(frames, a.node_base, problems, report)
+        if a.nothing_moved:
+            check_nothing_moved(frames, a.node_base, problems, report)
+        for n in a.silent_node:
+            check_silent_node(frames, a.node_base, n, problems, report)
+        if a.sync_watchdog is not None:
+            check_sync_watchdog(frames, a.node_base, a.sync_watchdog, problems, report)
+            if a.host_sim_out:
+                check_host_sim_watchdog(a.host_sim_out, problems, report)
+        if a.partial_log:
+            with open(a.config or a.limits) as f:
+                check_partial_log(frames, a.node_base, json.load(f), a.partial_log, problems, report)
+        if a.run_log:
+            cfg_path = a.config or a.limits
+            if not cfg_path:
+                ap.error("--run-log needs --config or --limits (the cms-ik config --dump JSON)")
+            with open(cfg_path) as f:
+                cfg = json.load(f)
+            check_run_log(frames, a.node_base, cfg, a.run_log, a.summary, a.fault_at, a.fault_text, problems, report)
     for r in report:
         print(r)
     for p in problems:

@@ -6,12 +6,30 @@
 # run_can_case.sh --out DIR --cms-ik EXE --host-sim EXE --expect-exit N [--expect-msg TEXT]...
 #   [--sim-args "ARGS"] [--run-args "ARGS"] [--trace "CHECK ARGS"] [--compare LOG [--compare-until S]]
 #   [--replay EXE --replay-args "ARGS"] [--kill-host-sim-at S] [--noise] [--expect-summary PY_EXPR]...
+#   [--sender "CMD"] [--signal-controller-at S --signal NAME]
+# --sender: a shell command started in the background just before cms-ik (e.g. the reference
+#   stream, tools/send_reference.py), its output in sender.out, ended with SIGTERM after the run.
+# --signal-controller-at S --signal NAME: send signal NAME (TERM, INT, KILL, ...) to cms-ik S s
+#   after its first SYNC on the bus, i.e. S s into its cycle (its start-up takes a varying time
+#   inside User-Mode Linux).
+# --noise-gap MS: --noise with a frame every MS ms from each of its two generators (default 0.5).
+# --cansend-at "S FRAME": cansend FRAME (cansend's syntax; an 8-digit ID with 0x20000000 set is an
+#   error frame, e.g. 20000040#... bus-off) S s after cms-ik was started; repeatable.
+# --complete [--fault-at S]: the run log and summary are complete up to the fault (can_trace.py
+#   --run-log: contiguous cycles, the last is the last RPDO1 on the wire and at or after S s after
+#   the first SYNC minus two cycles; the summary parses and names the first --expect-msg).
+# In --sender, @OUT@ is the case's artifact directory (the sender's files are written to the
+# in-memory work directory during the run and copied there with the rest). A sender command
+# with @READY@ in it gets a path there and must create that file once it is loaded: cms-ik starts
+# only then (a Python start-up inside UML takes seconds of the one CPU and would otherwise fall
+# into the controller's cycles).
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 iface=vcan0
 out="" cms_ik="" host_sim="" expect_exit="" sim_args="" run_args="" trace_args="" compare="" compare_until=""
-kill_at="" noise=0 replay="" replay_args=""
-msgs=() summary_checks=()
+kill_at="" noise=0 replay="" replay_args="" sender="" signal_at="" signal_name=""
+msgs=() summary_checks=() cansends=()
+noise_gap=0.5 complete=0 fault_at=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) out="$2"; shift 2 ;;
@@ -28,13 +46,23 @@ while [ $# -gt 0 ]; do
     --replay) replay="$2"; shift 2 ;;
     --replay-args) replay_args="$2"; shift 2 ;;
     --noise) noise=1; shift ;;
+    --noise-gap) noise=1; noise_gap="$2"; shift 2 ;;
+    --cansend-at) cansends+=("$2"); shift 2 ;;
+    --complete) complete=1; shift ;;
+    --fault-at) fault_at="$2"; shift 2 ;;
     --expect-summary) summary_checks+=("$2"); shift 2 ;;
+    --sender) sender="$2"; shift 2 ;;
+    --signal-controller-at) signal_at="$2"; shift 2 ;;
+    --signal) signal_name="$2"; shift 2 ;;
     *) echo "run_can_case: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 for v in out cms_ik host_sim expect_exit; do
   [ -n "${!v}" ] || { echo "run_can_case: --${v//_/-} is required" >&2; exit 2; }
 done
+if [ -n "$signal_at" ] && [ -z "$signal_name" ]; then
+  echo "run_can_case: --signal-controller-at needs --signal NAME" >&2; exit 2
+fi
 rm -rf "$out" && mkdir -p "$out"
 fail=0
 note() { echo "run_can_case: $*"; }
@@ -64,12 +92,12 @@ done
 noise_pids=()
 if [ "$noise" = 1 ]; then
   # Unrelated traffic: random extended IDs and a standard ID none of the nodes uses, each a
-  # frame every 0.5 ms: 4000 frames/s, four times the protocol's own ~1100/s and about half
-  # of what a 1 Mbit/s bus carries at all (a flat-out cangen would measure User-Mode Linux's
-  # single CPU, not the controller).
-  cangen "$iface" -e -I r -L 8 -D r -g 0.5 -p 10 > /dev/null 2>&1 &
+  # frame every 0.5 ms (--noise-gap): 4000 frames/s, four times the protocol's own ~1100/s and
+  # about half of what a 1 Mbit/s bus carries at all (a flat-out cangen would measure User-Mode
+  # Linux's single CPU, not the controller).
+  cangen "$iface" -e -I r -L 8 -D r -g "$noise_gap" -p 10 > /dev/null 2>&1 &
   noise_pids+=($!)
-  cangen "$iface" -I 3A5 -L 8 -D i -g 0.5 -p 10 > /dev/null 2>&1 &
+  cangen "$iface" -I 3A5 -L 8 -D i -g "$noise_gap" -p 10 > /dev/null 2>&1 &
   noise_pids+=($!)
 fi
 if [ -n "$kill_at" ]; then
@@ -77,19 +105,69 @@ if [ -n "$kill_at" ]; then
     > "$work/kill.out" &
 fi
 
+sender_pid=""
+if [ -n "$sender" ]; then
+  # User-Mode Linux boots with its loopback down: 127.0.0.1 would be "network unreachable".
+  if ! ip -o link show lo 2>/dev/null | grep -q 'state UNKNOWN\|state UP\|,UP'; then
+    ip link set lo up 2>/dev/null || note "cannot bring the loopback interface up"
+  fi
+  cmd="${sender//@OUT@/$work}"
+  bash -c "${cmd//@READY@/$work/sender.ready}" > "$work/sender.out" 2>&1 &
+  sender_pid=$!
+  if [[ "$sender" == *@READY@* ]]; then
+    for _ in $(seq 1200); do  # at most 60 s
+      [ -e "$work/sender.ready" ] && break
+      kill -0 "$sender_pid" 2>/dev/null || break
+      sleep 0.05
+    done
+    [ -e "$work/sender.ready" ] || bad "the sender did not get ready: $(cat "$work/sender.out")"
+  fi
+fi
 start=$(date +%s%N)
+# In the background, so that a signal can reach it; its stdin stays /dev/null (vcan-env's).
 # shellcheck disable=SC2086
 "$cms_ik" run --drive can --iface "$iface" --log "$work/run.csv" --summary "$work/summary.json" $run_args \
-  > "$work/run.out" 2> "$work/run.err"
+  > "$work/run.out" 2> "$work/run.err" &
+run_pid=$!
+inject_pids=()
+for c in "${cansends[@]}"; do
+  read -r c_at c_frame <<< "$c"
+  (sleep "$c_at"; cansend "$iface" "$c_frame" && echo "cansend $c_frame $c_at s after cms-ik's start") \
+    >> "$work/cansend.out" 2>&1 &
+  inject_pids+=($!)
+done
+signal_pid=""
+if [ -n "$signal_at" ]; then
+  (timeout 60 candump -n 1 "$iface,080:7FF" > /dev/null 2>&1; sleep "$signal_at"; kill -s "$signal_name" "$run_pid" 2>/dev/null \
+     && echo "sent SIG${signal_name#SIG} to cms-ik $signal_at s after its first SYNC") > "$work/signal.out" &
+  signal_pid=$!
+fi
+wait "$run_pid"
 rc=$?
 end=$(date +%s%N)
 note "cms-ik run exited $rc after $(( (end - start) / 1000000 )) ms"
+[ -n "$signal_pid" ] && { kill "$signal_pid" 2>/dev/null; wait "$signal_pid" 2>/dev/null; }
+for p in "${inject_pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+if [ -n "$sender_pid" ]; then
+  kill "$sender_pid" 2>/dev/null
+  wait "$sender_pid" 2>/dev/null
+fi
 
 for p in "${noise_pids[@]}"; do kill "$p" 2>/dev/null; done
 for _ in $(seq 60); do kill -0 "$sim_pid" 2>/dev/null || break; sleep 0.1; done
 kill "$sim_pid" 2>/dev/null
 wait "$sim_pid" 2>/dev/null
+# candump may be seconds behind on a loaded User-Mode Linux (it runs below both SCHED_FIFO
+# programs): it is stopped once its output has not grown for 0.5 s (at most 10 s), not after a
+# fixed pause that could cut off the end of the run (the stop sequence) from the trace.
 sleep 0.2
+last_size=-1
+for _ in $(seq 20); do
+  size=$(stat -c %s "$work/trace.log" 2>/dev/null || echo 0)
+  [ "$size" = "$last_size" ] && break
+  last_size=$size
+  sleep 0.5
+done
 kill "$dump_pid" 2>/dev/null
 wait "$dump_pid" 2>/dev/null
 wait 2>/dev/null
@@ -99,15 +177,25 @@ echo "--- cms-ik run stderr"; cat "$out/run.err"
 echo "--- cms-ik run stdout (summary)"; cat "$out/run.out"
 echo "--- cms-host-sim"; cat "$out/host-sim.out"
 [ -f "$out/kill.out" ] && cat "$out/kill.out"
+[ -f "$out/signal.out" ] && cat "$out/signal.out"
+[ -f "$out/cansend.out" ] && cat "$out/cansend.out"
+[ -f "$out/sender.out" ] && { echo "--- sender"; cat "$out/sender.out"; }
 echo "---"
 
 [ "$rc" = "$expect_exit" ] || bad "cms-ik run exit code $rc, expected $expect_exit"
 for m in "${msgs[@]}"; do
   grep -qF -- "$m" "$out/run.err" || bad "stderr does not contain '$m'"
 done
-if [ -n "$trace_args" ]; then
+complete_args=()
+if [ "$complete" = 1 ]; then
+  # In the same run of can_trace.py as the trace checks: a python start costs seconds inside UML.
+  complete_args=(--config "$out/config.json" --run-log "$out/run.csv" --summary "$out/summary.json"
+                 ${fault_at:+--fault-at "$fault_at"} ${msgs[0]:+--fault-text "${msgs[0]}"})
+fi
+if [ -n "$trace_args" ] || [ "$complete" = 1 ]; then
   # shellcheck disable=SC2086
-  python3 "$here/can_trace.py" "$out/trace.log" $trace_args || bad "trace check ($trace_args)"
+  python3 "$here/can_trace.py" "$out/trace.log" $trace_args "${complete_args[@]}" \
+    || bad "trace check ($trace_args${complete_args[*]:+; run log and summary complete})"
 fi
 if [ -n "$compare" ]; then
   python3 "$here/compare_runs.py" "$out/run.csv" "$compare" ${compare_until:+--until "$compare_until"} \

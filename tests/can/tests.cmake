@@ -13,6 +13,7 @@ cms_add_test(NAME test_can_loop LABEL integration SOURCES can/test_can_loop.cpp 
 if(NOT CMS_VCAN_TESTS OR NOT TARGET cms-host-sim)
   return()
 endif()
+add_dependencies(cms_vcan_programs cms-ik cms-host-sim can_replay)
 
 set(_can_dir "${CMAKE_CURRENT_SOURCE_DIR}/can")
 set(_can_out "${CMAKE_BINARY_DIR}/can-artifacts")
@@ -31,9 +32,12 @@ set(_uml_allowance "--config ${_can_dir}/uml-allowance.json")
 set(_uml_strict "--config ${_can_dir}/uml-strict.json")
 
 # cms_add_can_case(<name> EXIT <code> [MSG <text>...] [SIM <args>] [RUN <args>] [CYCLIC]
-#                  [REPLAY <scenario> <duration>] [KILL_AT <s>] [NOISE] [SUMMARY <python expr on s>...])
+#                  [REPLAY <scenario> <duration>] [KILL_AT <s>] [NOISE] [SUMMARY <python expr on s>...]
+#                  [SENDER <shell command>] [SIGNAL_AT <s> <signal name>]
+#                  [TRACE <more can_trace.py checks>] [CASE_ARGS <more run_can_case.sh arguments>...]
+# (SENDER, SIGNAL_AT: run_can_case.sh's --sender and --signal-controller-at/--signal.)
 function(cms_add_can_case name)
-  cmake_parse_arguments(C "CYCLIC;NOISE" "EXIT;SIM;RUN;KILL_AT" "MSG;SUMMARY;REPLAY" ${ARGN})
+  cmake_parse_arguments(C "CYCLIC;NOISE" "EXIT;SIM;RUN;KILL_AT;SENDER;TRACE" "MSG;SUMMARY;REPLAY;SIGNAL_AT;CASE_ARGS" ${ARGN})
   set(args --out "${_can_out}/${name}" --cms-ik $<TARGET_FILE:cms-ik> --host-sim $<TARGET_FILE:cms-host-sim>
            --expect-exit ${C_EXIT} --sim-args "${_sim_common} ${C_SIM}" --run-args "${_run_common} ${C_RUN}")
   foreach(m IN LISTS C_MSG)
@@ -48,6 +52,9 @@ function(cms_add_can_case name)
   if(C_CYCLIC)
     string(APPEND trace " --cyclic")
   endif()
+  if(C_TRACE)
+    string(APPEND trace " ${C_TRACE}")
+  endif()
   list(APPEND args --trace "${trace}")
   if(C_REPLAY)
     list(GET C_REPLAY 0 _scenario)
@@ -61,6 +68,15 @@ function(cms_add_can_case name)
   if(C_NOISE)
     list(APPEND args --noise)
   endif()
+  if(C_SENDER)
+    list(APPEND args --sender "${C_SENDER}")
+  endif()
+  if(C_SIGNAL_AT)
+    list(GET C_SIGNAL_AT 0 _at)
+    list(GET C_SIGNAL_AT 1 _sig)
+    list(APPEND args --signal-controller-at ${_at} --signal ${_sig})
+  endif()
+  list(APPEND args ${C_CASE_ARGS})
   cms_add_vcan_test(NAME ${name} TIMEOUT 120 COMMAND bash "${_can_dir}/run_can_case.sh" ${args})
   # Alone on the machine: a unit test beside it would take the CPU that UML's timing needs.
   set_property(TEST ${name} PROPERTY RUN_SERIAL TRUE)
@@ -93,3 +109,15 @@ cms_add_can_case(can_startup_sdo_abort EXIT 8 SIM "--sdo-abort 2:0x6060" RUN "--
 cms_add_can_case(can_tpdo_loss_10 EXIT 0 SIM "--drop-tpdo 0.1 --max-drop-burst 2 --seed 7"
                  RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}" REPLAY paper-sec5 6
                  SUMMARY "sum(s['can']['tpdo_missing']) > 100" "s['drive']['predicted_measurements'] > 100")
+
+# The rest of the fault matrix (docs/RELIABILITY.md), opt-in until each case has passed
+# repeatedly inside User-Mode Linux on a quiet machine: -DCMS_VCAN_FAULT_MATRIX=ON.
+option(CMS_VCAN_FAULT_MATRIX "Register the fault-matrix vcan cases (bus_faults, stream_faults)" OFF)
+if(CMS_VCAN_FAULT_MATRIX)
+  # The bus's faults (silent node, heartbeat loss per node, fault statusword, TPDO loss, delay,
+  # duplicates and reordering, full bus load, bus-off, SIGKILL of the controller).
+  include(${CMAKE_CURRENT_SOURCE_DIR}/can/bus_faults.cmake)
+  # The reference stream's and the controller's own faults (stopping, garbage, replays, a jump,
+  # SIGTERM/SIGINT).
+  include(${CMAKE_CURRENT_SOURCE_DIR}/can/stream_faults.cmake)
+endif()

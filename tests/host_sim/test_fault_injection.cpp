@@ -2,6 +2,8 @@
 // limited), TPDO stop and delay, heartbeat stop, EMCY, silence, no boot, SDO aborts.
 #include "rig.hpp"
 
+#include "cms/hal/canopen/can_drive.hpp"
+
 #include <doctest/doctest.h>
 
 #include <limits>
@@ -262,7 +264,9 @@ TEST_CASE("--delay-tpdo-ms: every TPDO1 goes out that long after its SYNC") {
   for (const auto& [t, node] : sent) {
     bool on_time = false;
     for (const std::int64_t s : syncs) on_time = on_time || t == s + 5 * kMs;
-    CHECK_MESSAGE(on_time, "TPDO of node " << node << " at " << t);
+    const int n_ = node;      // clang 14: a structured binding cannot be captured by the
+    const std::int64_t t_ = t;  // lambda inside CHECK_MESSAGE
+    CHECK_MESSAGE(on_time, "TPDO of node " << n_ << " at " << t_);
   }
   CHECK(rig.robot.stats().tpdos_delayed >= 60);
 
@@ -284,6 +288,34 @@ TEST_CASE("--delay-tpdo-ms: every TPDO1 goes out that long after its SYNC") {
     ++n;
   }
   CHECK(n == 18 + 30);  // bring_up's three SYNCs come out after the mark too
+}
+
+TEST_CASE("--delay-tpdo-ms MS@T: on time before T after the first SYNC, MS late from then on") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.delay_tpdo_ns = 8 * kMs;
+  cfg.faults.delay_tpdo_at_s = 0.3;
+  Rig rig(cfg);
+  const auto start = rig.bring_up();
+  const std::int64_t first = rig.robot.first_sync_ns();
+  hold_cycles(rig, start, 40);
+  rig.advance(12 * kMs);
+  std::vector<std::int64_t> syncs;
+  for (const auto& f : rig.medium.trace()) {
+    if (f.port == 0 && f.frame.id == co::kCobSync) syncs.push_back(f.t_ns);
+  }
+  std::size_t late = 0;
+  for (const auto& [t, node] : tpdo_set(rig, 0)) {
+    // Its SYNC: the last one at or before t.
+    std::int64_t s = 0;
+    for (const std::int64_t x : syncs) s = x <= t ? x : s;
+    if (s >= first + 300 * kMs) {
+      CHECK(t == s + 8 * kMs);  // SYNC at 300 ms and later: 8 ms late
+      ++late;
+    } else {
+      CHECK(t == s);
+    }
+  }
+  CHECK(late == 6U * (43 - 25));  // SYNCs at first + 12 k ms, k = 25..42
 }
 
 TEST_CASE("--no-heartbeat NODE@T: that node's heartbeats stop at T after the first SYNC, PDOs go on") {
@@ -416,4 +448,274 @@ TEST_CASE("config validation names the field and what was expected") {
   CHECK(std::string(rig.robot.config_error()).find("delay_s") != std::string::npos);
   rig.advance(500 * kMs);
   CHECK(rig.from_robot(0).empty());
+}
+
+namespace {
+
+//! Frames of node `node` (its COB-IDs) the robot sent since `from`.
+std::size_t count_node(const Rig& rig, int node, std::size_t from = 0) {
+  std::size_t n = 0;
+  for (const auto& f : rig.from_robot(from)) n += static_cast<int>(f.frame.id & 0x7FU) == node ? 1U : 0U;
+  return n;
+}
+
+//! One TPDO1 as it came out: the window (SYNC index) it was sent in, node, and the SYNC
+//! it was sampled at (from its position: the ramp moves every joint 100 counts per SYNC).
+struct TpdoOut {
+  int window;
+  int node;
+  int sampled;
+  std::uint16_t statusword;
+};
+
+//! n cycles of a ramp (each joint +100 counts per SYNC, delay 0: the TPDO1 after SYNC i
+//! reports start + 100 i), and every TPDO1 the robot sent during them, in bus order.
+std::vector<TpdoOut> ramp_tpdos(Rig& rig, const std::vector<std::int32_t>& start, int n) {
+  const std::size_t m = rig.mark();
+  std::vector<std::int64_t> syncs;
+  for (int i = 0; i < n; ++i) {
+    rig.advance(12 * kMs);
+    syncs.push_back(rig.now());
+    rig.sync();
+    for (int j = 0; j < 6; ++j) {
+      rig.send(co::encode_rpdo1(rig.node(j), 0x000F, start[static_cast<std::size_t>(j)] + 100 * (i + 1)));
+    }
+  }
+  std::vector<TpdoOut> out;
+  for (const auto& f : rig.from_robot(m)) {
+    co::Pdo1 p;
+    if (!co::decode_tpdo1(f.frame, p)) continue;
+    int window = -1;
+    for (std::size_t k = 0; k < syncs.size(); ++k) {
+      if (syncs[k] == f.t_ns) window = static_cast<int>(k);
+    }
+    const std::int32_t d = p.position_counts - start[static_cast<std::size_t>(p.node - 1)];
+    out.push_back({window, p.node, d / 100, p.word});
+    CHECK(d % 100 == 0);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("--silent-node NODE@0: that node is never heard, though it runs; @T: heard until T after power-on") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.silent_node_at_s[2] = 0.0;  // node 3: not even its boot-up
+  cfg.faults.silent_node_at_s[4] = 0.5;  // node 5: boot-up and heartbeats until 0.5 s
+  Rig rig(cfg);  // power-on at 0
+  rig.advance(1200 * kMs);
+  CHECK(count_node(rig, 3) == 0);
+  CHECK(count_id(rig, 0x705) == 1 + 4);   // boot-up at 0, heartbeats at 100..400 ms (500 is silent)
+  CHECK(count_id(rig, 0x704) == 1 + 12);  // a node without the fault
+  // No SDO answer, no TPDO1 either, while the others answer; yet node 3 runs (NMT start acts).
+  std::size_t m = rig.mark();
+  rig.send(raw(0x603, {0x40, 0x61, 0x60, 0, 0, 0, 0, 0}));
+  rig.send(raw(0x605, {0x40, 0x61, 0x60, 0, 0, 0, 0, 0}));
+  CHECK(rig.robot_hex(m).empty());
+  CHECK(rig.ask(raw(0x602, {0x40, 0x61, 0x60, 0, 0, 0, 0, 0})) == "582#4F61600000000000");
+  rig.send(co::encode_nmt(co::NmtCommand::Start, 0));
+  m = rig.mark();
+  rig.sync();
+  CHECK(count_node(rig, 3, m) == 0);
+  CHECK(count_node(rig, 5, m) == 0);
+  CHECK(count_id(rig, 0x181, m) == 1);
+  CHECK(rig.robot.node(2).alive);
+  CHECK(rig.robot.node(2).nmt == co::NmtState::Operational);
+  CHECK(rig.robot.stats().frames_suppressed > 10);
+}
+
+TEST_CASE("--fault-statusword NODE@T: the node goes to fault at T without an EMCY; its statusword says so") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.fault_statusword_at_s[3] = 0.2;  // node 4
+  Rig rig(cfg);
+  const auto start = rig.bring_up();
+  const std::int64_t first = rig.robot.first_sync_ns();
+  const std::size_t m = rig.mark();
+  hold_cycles(rig, start, 40);  // to ~0.5 s
+  int faulted = 0;
+  for (const auto& f : rig.from_robot(m)) {
+    CHECK((f.frame.id & 0x780U) != 0x080U);  // no EMCY from anyone
+    co::Pdo1 p;
+    if (!co::decode_tpdo1(f.frame, p)) continue;
+    const bool after = f.t_ns > first + 200 * kMs;
+    if (p.node == 4 && after) {
+      CHECK(p.word == 0x0008);
+      ++faulted;
+    } else {
+      CHECK(p.word == 0x0037);
+    }
+  }
+  CHECK(faulted == 42 - 16);  // SYNCs at first + 12 k ms, k = 3..42 here; k >= 17 after 200 ms
+  CHECK(rig.robot.stats().faults == 1);
+  CHECK(rig.robot.stats().emcys_sent == 0);
+  CHECK(rig.robot.node(3).state == co::Cia402State::Fault);
+  CHECK(!rig.robot.node(3).following);
+  CHECK(std::string(rig.robot.node(3).fault_text).find("--fault-statusword") != std::string::npos);
+}
+
+TEST_CASE("--duplicate-tpdo F: about F of the TPDO1 go out twice, back to back, identical; drops unchanged") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.duplicate_tpdo_fraction = 0.3;
+  cfg.faults.seed = 5;
+  Rig rig(cfg);
+  const auto start = rig.bring_up();
+  const auto before = rig.robot.stats();
+  const auto out = ramp_tpdos(rig, start, 300);
+  std::size_t twice = 0;
+  std::size_t i = 0;
+  while (i < out.size()) {
+    // Each (SYNC, node) once or twice in a row, nothing reordered.
+    std::size_t k = i + 1;
+    while (k < out.size() && out[k].node == out[i].node && out[k].window == out[i].window) ++k;
+    CHECK(out[i].sampled == out[i].window);
+    REQUIRE(k - i <= 2);
+    twice += k - i == 2 ? 1U : 0U;
+    i = k;
+  }
+  CHECK(out.size() == 1800 + twice);
+  const auto s = rig.robot.stats();
+  CHECK(s.tpdos_duplicated - before.tpdos_duplicated == twice);
+  // Binomial(1800, 0.3): mean 540, sd 19.4; +-4 sd.
+  CHECK(twice >= 462);
+  CHECK(twice <= 618);
+  // Its draws come from their own stream: --drop-tpdo with the same seed drops the same frames.
+  CHECK(drop_run(0.1, 5, 200).sent == [] {
+    auto c = paper_config(0.0);
+    c.faults.drop_tpdo_fraction = 0.1;
+    c.faults.seed = 5;
+    c.faults.duplicate_tpdo_fraction = 0.5;
+    Rig r(c);
+    const auto st = r.bring_up();
+    const std::size_t m = r.mark();
+    hold_cycles(r, st, 200);
+    return tpdo_set(r, m);
+  }());
+}
+
+TEST_CASE("--reorder-tpdo F: reversed node order now and then, and TPDO1 sent after the next SYNC, none lost") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.reorder_tpdo_fraction = 0.2;
+  cfg.faults.seed = 9;
+  Rig rig(cfg);
+  const auto start = rig.bring_up();
+  const auto before = rig.robot.stats();
+  constexpr int kN = 300;
+  const auto out = ramp_tpdos(rig, start, kN);
+  // Every TPDO1 sampled in the run went out exactly once (those held back at the last SYNC
+  // are still waiting), in the window of its SYNC or of the next one.
+  std::set<std::pair<int, int>> seen;
+  std::size_t held = 0;
+  std::size_t reversed = 0;
+  std::set<std::pair<int, int>> held_at;  // (node, window sent in)
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const TpdoOut& t = out[i];
+    CHECK(t.window >= 0);
+    // One held back at bring-up's last SYNC (position = start, as at SYNC 0) leads its node's own.
+    if (t.window == 0 && i + 1 < out.size() && out[i + 1].node == t.node && out[i + 1].window == 0) continue;
+    CHECK(seen.insert({t.node, t.sampled}).second);
+    if (t.sampled == t.window - 1) {
+      ++held;
+      held_at.insert({t.node, t.window});
+      // Right before that node's own of this SYNC.
+      REQUIRE(i + 1 < out.size());
+      CHECK(out[i + 1].node == t.node);
+      CHECK(out[i + 1].sampled == t.window);
+    } else {
+      CHECK(t.sampled == t.window);
+    }
+  }
+  for (const auto& [node, window] : held_at) CHECK(held_at.count({node, window + 1}) == 0);  // never twice in a row
+  for (int w = 0; w < kN; ++w) {
+    std::vector<int> order;
+    for (const TpdoOut& t : out) {
+      // (at SYNC 0 a held-back one of bring-up looks sampled at 0 too: it leads its node's own)
+      if (t.window == w && t.sampled == w && (order.empty() || order.back() != t.node)) order.push_back(t.node);
+    }
+    REQUIRE(order.size() >= 2);
+    bool up = true;
+    bool down = true;
+    for (std::size_t k = 1; k < order.size(); ++k) {
+      up = up && order[k] > order[k - 1];
+      down = down && order[k] < order[k - 1];
+    }
+    CHECK(up != down);
+    reversed += down ? 1U : 0U;
+  }
+  const auto s = rig.robot.stats();
+  CHECK(seen.size() + (s.tpdos_held_back - before.tpdos_held_back - held) == 6U * kN);
+  CHECK(s.tpdos_held_back - before.tpdos_held_back >= held);
+  CHECK(s.tpdos_held_back - before.tpdos_held_back <= held + 6);
+  CHECK(s.syncs_reversed - before.syncs_reversed == reversed);
+  // Per SYNC 0.2 reversed: mean 60, sd 6.9. Held: 0.2 of the node-SYNCs not right after a hold,
+  // p / (1 + p) = 16.7 % of 1800 = 300, sd ~ 15; +-4 sd.
+  CHECK(reversed >= 32);
+  CHECK(reversed <= 88);
+  CHECK(held >= 240);
+  CHECK(held <= 360);
+  MESSAGE("--reorder-tpdo 0.2 over " << kN << " SYNCs: " << reversed << " reversed, " << held << " held back");
+}
+
+namespace {
+
+//! Every SYNC's record: what each drive sampled (the truth the master's measurement must be).
+struct Samples final : hs::SimObserver {
+  std::vector<hs::SyncRecord> syncs;
+  void on_sync(const hs::SyncRecord& r) noexcept override { syncs.push_back(r); }
+  void on_event(std::int64_t, std::uint8_t, const char*) noexcept override {}
+};
+
+}  // namespace
+
+TEST_CASE("CanDrive against --reorder-tpdo and --duplicate-tpdo: each measurement is its own SYNC's sample") {
+  // The master's side of the two options, in process: a held-back TPDO1 of the SYNC before
+  // may complete the set of six, with the node's fresh one right behind it; the fresh one must
+  // be the measurement (the master still reads what is queued once all six are in).
+  auto cfg = paper_config(0.0);
+  cfg.faults.reorder_tpdo_fraction = 0.3;
+  cfg.faults.duplicate_tpdo_fraction = 0.3;
+  cfg.faults.seed = 11;
+  hal::ManualMonoClock clock;
+  hal::LoopbackMedium medium(clock, kStepNs);
+  hs::SimRobot robot(medium.port(1), clock, cfg);
+  Samples samples;
+  robot.set_observer(&samples);
+  medium.add_service(hs::SimRobot::loopback_service, &robot);
+  robot.power_on(clock.now_ns());
+  co::CanDriveConfig dc;
+  dc.limits = cfg.limits;
+  co::CanDrive drive(medium.port(0), clock, dc);
+  REQUIRE(drive.enable() == hal::IoResult::Ok);
+  std::int64_t t = clock.now_ns();
+  cms::core::Vec6 target = cms::core::paper_q0();
+  int predicted = 0;
+  int measured = 0;
+  for (int k = 0; k < 400; ++k) {
+    t += 12 * kMs;
+    while (clock.now_ns() < t) {
+      clock.set(std::min(t, clock.now_ns() + kStepNs));
+      medium.service();
+    }
+    hal::JointMeasurement m;
+    REQUIRE(drive.read(m) == hal::IoResult::Ok);
+    const hs::SyncRecord& truth = samples.syncs.back();
+    for (int j = 0; j < 6; ++j) {
+      if (((m.predicted >> j) & 1U) != 0U) {
+        ++predicted;
+        continue;
+      }
+      ++measured;
+      CAPTURE(k);
+      CAPTURE(j);
+      // To the count (1e-6 rad); a stale sample is a ramp step (1e-4 rad) off.
+      CHECK(std::fabs(m.q_rad(j) - std::round(truth.q_rad(j) * 1e6) * 1e-6) < 1e-9);
+    }
+    target += cms::core::Vec6::Constant(1e-4);  // a ramp: each SYNC's sample differs from the last
+    REQUIRE(drive.write(target) == hal::IoResult::Ok);
+  }
+  const auto ms = drive.master_stats();
+  CHECK(predicted > 100);  // the held-back ones, in their own cycle
+  CHECK(measured + predicted == 2400);
+  CHECK(ms.tpdos_late > 300);  // copies and held-back frames, discarded
+  CHECK(!drive.faulted());
+  MESSAGE("CanDrive: " << measured << " measured, " << predicted << " predicted, " << ms.tpdos_late << " late");
 }

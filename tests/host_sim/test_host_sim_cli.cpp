@@ -174,7 +174,14 @@ TEST_CASE("cli: bad options are refused with the option, the value and what was 
   CHECK(error_of({"--iface", "vcan0", "--sync-watchdog-periods", "0"}) ==
         "--sync-watchdog-periods: '0': expected a number of periods 1..1000");
   CHECK(error_of({"--iface", "vcan0", "--delay-tpdo-ms", "1001"}) ==
-        "--delay-tpdo-ms: '1001': expected milliseconds in 0..1000");
+        "--delay-tpdo-ms: '1001': expected MS[@T]: milliseconds in 0..1000, from T >= 0 s after the first SYNC");
+  CHECK(error_of({"--iface", "vcan0", "--delay-tpdo-ms", "8@x"}).find("expected MS[@T]") != std::string::npos);
+  {
+    const auto r = hs::parse_cli(std::vector<std::string_view>{"--iface", "x", "--delay-tpdo-ms", "8@1.5"});
+    REQUIRE(r.ok);
+    CHECK(r.options.robot.faults.delay_tpdo_ns == 8'000'000);
+    CHECK(r.options.robot.faults.delay_tpdo_at_s == 1.5);
+  }
   // --help needs nothing else.
   const auto h = parse({"-h"});
   CHECK(h.ok);
@@ -278,6 +285,45 @@ TEST_CASE("summary: the fraction of TPDO1 really dropped, the drops --max-drop-b
                "0 delayed") != std::string::npos);
 }
 
+TEST_CASE("cli: --silent-node, --fault-statusword, --duplicate-tpdo, --reorder-tpdo") {
+  const auto ok = hs::parse_cli(std::vector<std::string_view>{
+      "--iface", "x", "--silent-node", "2@0", "--silent-node", "5@1.5", "--fault-statusword", "4@2",
+      "--duplicate-tpdo", "0.25", "--reorder-tpdo=0.1"});
+  REQUIRE_MESSAGE(ok.ok, ok.error);
+  const hs::FaultInjection& f = ok.options.robot.faults;
+  CHECK(f.silent_node_at_s[1] == 0.0);
+  CHECK(f.silent_node_at_s[4] == 1.5);
+  CHECK(f.silent_node_at_s[0] < 0.0);
+  CHECK(f.fault_statusword_at_s[3] == 2.0);
+  CHECK(f.fault_statusword_at_s[2] < 0.0);
+  CHECK(f.duplicate_tpdo_fraction == 0.25);
+  CHECK(f.reorder_tpdo_fraction == 0.1);
+  const auto err = [](std::vector<std::string_view> a) {
+    a.insert(a.begin(), {"--iface", "x"});
+    const auto r = hs::parse_cli(a);
+    CHECK(!r.ok);
+    return r.error;
+  };
+  CHECK(err({"--silent-node", "7@0"}) == "--silent-node: node 7 is not one of the drives (nodes 1..6)");
+  CHECK(err({"--silent-node", "2"}).find("NODE@T (node-ID, seconds >= 0 after power-on)") != std::string::npos);
+  CHECK(err({"--fault-statusword", "2@-1"}).find("after the first SYNC") != std::string::npos);
+  CHECK(err({"--fault-statusword", "2@1", "--fault-statusword", "2@3"}) == "--fault-statusword: node 2 given twice");
+  CHECK(err({"--duplicate-tpdo", "1.5"}) == "--duplicate-tpdo: '1.5': expected a fraction in [0, 1]");
+  CHECK(err({"--reorder-tpdo", "x"}) == "--reorder-tpdo: 'x': expected a fraction in [0, 1]");
+  CHECK(err({"--reorder-tpdo", "0.1", "--reorder-tpdo", "0.2"}) == "--reorder-tpdo given twice");
+}
+
+TEST_CASE("summary: duplicated, held-back and reversed TPDO1 are counted") {
+  auto cfg = paper_config(0.0);
+  cfg.faults.duplicate_tpdo_fraction = 1.0;
+  Rig rig(cfg);
+  rig.bring_up();  // 3 SYNCs x 6 nodes, each TPDO1 twice
+  const std::string s = hs::summary_text(rig.robot, rig.medium.port(1).stats());
+  CHECK(s.find("36 TPDO1 sent, 0 dropped (0.00 %)") != std::string::npos);
+  CHECK(s.find("0 delayed, 18 duplicated, 0 held back past the next SYNC and 0 SYNCs in reverse node order by "
+               "--reorder-tpdo; ") != std::string::npos);
+}
+
 TEST_CASE("bus_open_error: hal's hint to cms-ik's --drive sim is not given to cms-host-sim's user") {
   const std::string m = hs::bus_open_error(
       "this kernel has no SocketCAN (socket(PF_CAN): Address family not supported by protocol); see "
@@ -355,7 +401,8 @@ TEST_CASE("docs/can-protocol.md: statusword table, EMCY codes and every option a
   for (const char* o : {"--drop-tpdo", "--seed", "--delay-tpdo-ms", "--no-heartbeat", "--emcy", "--silent-at",
                         "--no-boot", "--sdo-abort", "--no-limit-fault", "--units", "--log", "--ready-file",
                         "--exit-after-idle", "--start-deg", "--delay", "--node-base", "--velocity-margin",
-                        "--priority", "--sync-watchdog-periods", "--stop-tpdo", "--max-drop-burst"}) {
+                        "--priority", "--sync-watchdog-periods", "--stop-tpdo", "--max-drop-burst", "--silent-node",
+                        "--fault-statusword", "--duplicate-tpdo", "--reorder-tpdo"}) {
     const std::string option = o;
     CAPTURE(option);
     CHECK(doc.find(option) != std::string::npos);

@@ -14,8 +14,10 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -115,6 +117,23 @@ int run_shell(const std::string& cmd) {
 }
 
 const std::string kSender = std::string("python3 '") + CMS_SOURCE_DIR + "/tools/send_reference.py'";
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+//! The number after "NAME": in the report's "expect" object ("sent" for "garbage"); max if absent.
+std::uint64_t report_count(const std::string& report, const std::string& name) {
+  constexpr std::uint64_t kAbsent = std::numeric_limits<std::uint64_t>::max();
+  const std::size_t section = report.find(name == "garbage" ? "\"sent\"" : "\"expect\"");
+  if (section == std::string::npos) return kAbsent;
+  const std::size_t at = report.find(std::string("\"") + name + "\": ", section);
+  if (at == std::string::npos) return kAbsent;
+  return std::strtoull(report.c_str() + at + name.size() + 4, nullptr, 10);
+}
 
 }  // namespace
 
@@ -391,4 +410,48 @@ TEST_CASE("tools/send_reference.py streams paper-sec5 from r(q0), and its fault 
     CHECK(c.stale_sequence == 3U);               // replays after 18, 27, 36
     CHECK(c.accepted == 34U);                    // across the wrap: 42 - 8
   }
+  SUBCASE("--garbage-rate: every malformed kind lands in its own counter, as --report says") {
+    auto ref = open_or_fail(patient());
+    const std::string report = std::string(std::getenv("TMPDIR") != nullptr ? std::getenv("TMPDIR") : "/tmp") +
+                               "/send_reference_report_" + std::to_string(::getpid()) + ".json";
+    std::atomic<int> code{-1};
+    std::thread tx([&] {
+      code = run_shell(kSender + " --quiet --duration 0.5 --garbage-rate 700 --wait-receiver 5 --report '" + report +
+                       "' --port " + std::to_string(ref->port()));
+    });
+    std::uint64_t k = 0;
+    poll(*ref, k, [&] { return code != -1; });
+    tx.join();
+    (void)ref->next(k, static_cast<double>(k) * kTs);
+    REQUIRE(code == 0);
+    const std::string text = read_text(report);
+    std::remove(report.c_str());
+    const auto& c = ref->stream_counters();
+    CHECK(c.accepted == 42U);  // the valid ones, unaffected
+    CHECK(report_count(text, "accepted") == c.accepted);
+    CHECK(report_count(text, "wrong_size") == c.wrong_size);
+    CHECK(report_count(text, "bad_magic") == c.bad_magic);
+    CHECK(report_count(text, "bad_version") == c.bad_version);
+    CHECK(report_count(text, "unknown_flags") == c.unknown_flags);
+    CHECK(report_count(text, "bad_crc") == c.bad_crc);
+    CHECK(report_count(text, "non_finite") == c.non_finite);
+    CHECK(report_count(text, "stale_sequence") == c.stale_sequence);
+    // About 345 at 700/s before the last valid one at 0.492 s, each dropped, a seventh per kind.
+    CHECK(c.dropped() == report_count(text, "garbage"));
+    CHECK(c.dropped() >= 340U);
+    for (const std::uint64_t n : {c.bad_version, c.unknown_flags, c.bad_crc, c.non_finite}) CHECK(n >= 45U);
+    CHECK(c.bad_magic >= 45U);
+    CHECK(c.wrong_size >= 90U);  // the random lengths and the wrong sizes
+    CHECK(c.stale_sequence == 0U);
+  }
+}
+
+TEST_CASE("tools/send_reference.py --wait-receiver gives up with exit 3 when nobody listens") {
+  std::uint16_t port = 0;
+  {
+    auto ref = open_or_fail(patient());
+    port = ref->port();
+  }  // closed again: nobody is bound to it now
+  CHECK(run_shell(kSender + " --quiet --duration 0.1 --wait-receiver 0.3 --port " + std::to_string(port) +
+                  " 2> /dev/null") == 3);
 }

@@ -12,6 +12,10 @@ else()
   set(CMS_VCAN_TESTS ON CACHE INTERNAL "")
 endif()
 
+# Everything the vcan tests run, so a tree can build just that (tools/test.sh: the release tree
+# builds only this; its other tests run in the sanitizer tree).
+add_custom_target(cms_vcan_programs)
+
 # cms_add_vcan_test(NAME <name> COMMAND <cmd> [<arg>...] [TIMEOUT <s>]
 #                   [WORKING_DIRECTORY <dir>] [LABELS <label>...] [ENVIRONMENT <VAR=value>...])
 # Runs `vcan-env.sh run --timeout <s> <cmd>...` (default 300 s) in the fixture `vcan`, holding
@@ -34,6 +38,7 @@ function(cms_add_vcan_test)
   endif()
   list(POP_FRONT V_COMMAND _exe)
   if(TARGET ${_exe})
+    add_dependencies(cms_vcan_programs ${_exe})
     set(_exe "$<TARGET_FILE:${_exe}>")
   endif()
   add_test(NAME ${V_NAME}

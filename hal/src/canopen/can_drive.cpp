@@ -5,6 +5,7 @@
 #include "can_drive_text.hpp"
 #include "cms/hal/canopen/cia402.hpp"
 
+#include <array>
 #include <cinttypes>
 #include <cmath>
 #include <cstdarg>
@@ -78,13 +79,13 @@ void error_bits_text(char* buf, std::size_t n, std::uint32_t bits) noexcept {
     std::uint32_t bit;
     const char* text;
   };
-  static constexpr Name kNames[] = {
+  static constexpr auto kNames = std::to_array<Name>({
       {kCanErrBusOff, "bus-off"},           {kCanErrController, "controller problem"},
       {kCanErrTxTimeout, "TX timeout"},     {kCanErrLostArbitration, "lost arbitration"},
       {kCanErrProtocol, "protocol violation"}, {kCanErrTransceiver, "transceiver"},
       {kCanErrNoAck, "no ACK"},             {kCanErrBusError, "bus error"},
       {kCanErrRestarted, "restarted"},
-  };
+  });
   detail::Appender out(buf, n);
   const char* sep = "";
   for (const Name& nm : kNames) {
@@ -98,7 +99,7 @@ void error_bits_text(char* buf, std::size_t n, std::uint32_t bits) noexcept {
 }  // namespace
 
 std::size_t master_cob_ids(std::uint8_t node_base, std::uint32_t* out, std::size_t n) noexcept {
-  static constexpr std::uint32_t kBases[] = {kCobEmcy, kCobTpdo1, kCobSdoTx, kCobHeartbeat};
+  static constexpr std::array<std::uint32_t, 4> kBases = {kCobEmcy, kCobTpdo1, kCobSdoTx, kCobHeartbeat};
   std::size_t w = 0;
   for (std::uint32_t i = 0; i < 6; ++i) {
     for (const std::uint32_t b : kBases) {
@@ -110,12 +111,12 @@ std::size_t master_cob_ids(std::uint8_t node_base, std::uint32_t* out, std::size
 
 CanDrive::CanDrive(CanBus& bus, MonoClock& clock, const CanDriveConfig& cfg) noexcept
     : bus_(bus), clock_(clock), cfg_(cfg) {
-  char why[kFaultReasonSize];
-  if (!validate(cfg_, why, sizeof why)) {
+  std::array<char, kFaultReasonSize> why{};
+  if (!validate(cfg_, why.data(), why.size())) {
     config_ok_ = false;
     faulted_ = true;
     fault_.code = DriveFault::InvalidConfig;
-    detail::say(fault_.reason.data(), fault_.reason.size(), "invalid config: %s", why);
+    detail::say(fault_.reason.data(), fault_.reason.size(), "invalid config: %s", why.data());
   }
 }
 
@@ -142,6 +143,7 @@ bool CanDrive::rad_to_counts(std::size_t i, double q, std::int32_t& counts) cons
   return true;
 }
 
+// NOLINTNEXTLINE(cert-dcl50-cpp): printf-style on purpose (format attribute in can_drive.hpp), see detail::say()
 void CanDrive::latch(DriveFault code, std::uint8_t node, const char* fmt, ...) noexcept {
   if (faulted_) return;  // the first cause is the one reported
   faulted_ = true;
@@ -228,12 +230,12 @@ bool CanDrive::idle_until(std::int64_t deadline_ns, Ctx ctx) noexcept {
 void CanDrive::on_error_frame(const CanFrame& f, Ctx ctx) noexcept {
   // Only bus-off ends the run; the others are the bus's counters (protocol, "Fault").
   if ((f.error & kCanErrBusOff) == 0U || ctx == Ctx::Stopping) return;
-  char bits[64];
-  error_bits_text(bits, sizeof bits, f.error);
+  std::array<char, 64> bits{};
+  error_bits_text(bits.data(), bits.size(), f.error);
   if (ctx == Ctx::Cyclic) {
-    latch(DriveFault::Communication, 0, "CAN bus-off (error frame: %s) at cycle %" PRIu64, bits, cycle_);
+    latch(DriveFault::Communication, 0, "CAN bus-off (error frame: %s) at cycle %" PRIu64, bits.data(), cycle_);
   } else {
-    latch(DriveFault::StartupFailed, 0, "CAN bus-off (error frame: %s) during start-up", bits);
+    latch(DriveFault::StartupFailed, 0, "CAN bus-off (error frame: %s) during start-up", bits.data());
   }
 }
 
@@ -369,9 +371,12 @@ IoResult CanDrive::read(JointMeasurement& out) noexcept {
   const std::int64_t deadline = t_sync + cfg_.collect_deadline_ns;
   std::uint32_t got = 0;
   bool after_sync = !sync_echo_;
-  while (got != kAllNodes) {
+  // Once all six are in, what is already queued is still read (no waiting): a node's TPDO1 of
+  // the previous SYNC, late past ours, may have completed the set with its fresh one right
+  // behind it, and the later one is the measurement (below).
+  for (int extra = 0; got != kAllNodes || extra < kMaxDrain; extra += got == kAllNodes ? 1 : 0) {
     CanFrame f;
-    const IoResult r = bus_.receive(f, deadline);
+    const IoResult r = bus_.receive(f, got == kAllNodes ? clock_.now_ns() : deadline);
     if (r == IoResult::WouldBlock) break;
     if (r == IoResult::Error) {
       latch(DriveFault::Communication, 0, "CAN receive failed (bus unusable) at cycle %" PRIu64, cycle_);

@@ -45,6 +45,7 @@ struct FaultInjection {
   //! From then on that node sends no TPDO1 (everything else goes on); < 0: never.
   std::array<double, kNodes> stop_tpdo_at_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
   std::int64_t delay_tpdo_ns = 0;   //!< every TPDO1 goes out this long after its SYNC
+  double delay_tpdo_at_s = 0.0;     //!< ... from this time on (0: from the first SYNC)
   std::array<double, kNodes> no_heartbeat_at_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
   std::array<EmcyInjection, kMaxEmcyInjections> emcy{};
   std::size_t n_emcy = 0;
@@ -55,6 +56,20 @@ struct FaultInjection {
   //! A target beyond a limit faults the drive (EMCY + Fault). Off: the drive
   //! follows it anyway and only counts and logs the violation.
   bool fault_on_limit = true;
+  //! Seconds after POWER-ON (not the first SYNC: start-up faults come before any SYNC) from
+  //! which that node sends no frame at all; 0: not even its boot-up. Unlike never_boot the
+  //! node still runs (NMT, CiA 402, plant), it is only never heard; < 0: never.
+  std::array<double, kNodes> silent_node_at_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
+  //! At that time the node goes to Fault WITHOUT an EMCY: only its TPDO1 statusword (0x0008)
+  //! tells the master; < 0: never.
+  std::array<double, kNodes> fault_statusword_at_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
+  //! Each TPDO1 sent is sent twice, back to back, with this probability.
+  double duplicate_tpdo_fraction = 0.0;
+  //! With this probability per SYNC the six TPDO1 go out in reverse node order, and per node
+  //! and SYNC its TPDO1 is held back to go out after the NEXT SYNC, just before that SYNC's
+  //! TPDO1 of the node and after those of the nodes sent before it (never two SYNCs in a row
+  //! for one node, so each held frame is followed by a fresh one).
+  double reorder_tpdo_fraction = 0.0;
 };
 
 struct SimRobotConfig {

@@ -43,7 +43,10 @@ struct SimRobotStats {
   std::uint64_t malformed_frames = 0;     //!< a consumed COB-ID with the wrong length or content
   std::uint64_t foreign_frames = 0;       //!< frames for other nodes or not consumed by drives
   std::uint64_t error_frames = 0;         //!< bus error reports
-  std::uint64_t frames_suppressed = 0;    //!< not sent because the robot was silent (--silent-at)
+  std::uint64_t frames_suppressed = 0;    //!< not sent because the robot or node was silent (--silent-at, --silent-node)
+  std::uint64_t tpdos_duplicated = 0;     //!< TPDO1 sent a second time by --duplicate-tpdo (not in tpdos_sent)
+  std::uint64_t tpdos_held_back = 0;      //!< TPDO1 sent after the next SYNC by --reorder-tpdo
+  std::uint64_t syncs_reversed = 0;       //!< SYNCs whose TPDO1 went out in reverse node order (--reorder-tpdo)
   std::uint64_t tx_failures = 0;          //!< send() refused (queue full) or failed
 };
 
@@ -144,6 +147,11 @@ class SimRobot {
     bool heartbeat_stop_logged = false;
     bool tpdo_stop_logged = false;
     std::uint32_t drop_run = 0;  //!< TPDO1 dropped in a row by --drop-tpdo (for --max-drop-burst)
+    bool fault_statusword_done = false;
+    bool silent_logged = false;
+    bool held = false;           //!< held_frame waits for the next SYNC (--reorder-tpdo)
+    bool held_last_sync = false; //!< this node held one back at the previous SYNC
+    hal::CanFrame held_frame{};
     std::array<char, kTextSize> fault_text{};
   };
   struct PendingTpdo {
@@ -162,12 +170,16 @@ class SimRobot {
   void apply_controlword(Node& n, std::uint16_t cw, std::int64_t now) noexcept;
   void sync_node(Node& n, int j, std::int64_t now, SyncRecord& rec) noexcept;
   bool check_target(Node& n, int j, double target, std::int64_t now) noexcept;
+  //! emcy false: the drive faults without telling (--fault-statusword).
   void fault(Node& n, std::uint16_t code, std::uint8_t reg, const std::uint8_t* vendor4, std::int64_t now,
-             const char* why) noexcept;
+             const char* why, bool emcy = true) noexcept;
   void send_tpdo(Node& n, std::int64_t now) noexcept;
   //! Counts and (once per node) logs a TPDO1 withheld by --stop-tpdo.
   void tpdo_withheld(Node& n, std::int64_t now) noexcept;
   bool send(const hal::CanFrame& f, std::int64_t now) noexcept;  //!< false: suppressed or refused
+  //! A TPDO1 on its way: queued by --delay-tpdo-ms or sent; true if it went out or was queued.
+  bool emit_tpdo(const hal::CanFrame& f, std::int64_t now) noexcept;
+  bool node_silent(int j, std::int64_t now) const noexcept;  //!< --silent-node reached
   void event(std::int64_t now, std::uint8_t node, const char* fmt, ...) noexcept __attribute__((format(printf, 4, 5)));
 
   int joint_of(std::uint8_t node_id) const noexcept;  //!< -1 if not ours
@@ -181,6 +193,9 @@ class SimRobot {
   std::int32_t to_counts(int j, double q_rad) const noexcept;
   double to_rad(int j, std::int32_t counts) const noexcept;
   double draw() noexcept;  //!< uniform [0, 1), seeded
+  //! A second seeded stream for --duplicate-tpdo and --reorder-tpdo, so that adding them
+  //! leaves the drops of --drop-tpdo with the same seed unchanged.
+  double draw_order() noexcept;
 
   hal::CanBus& bus_;
   hal::MonoClock& clock_;
@@ -200,6 +215,7 @@ class SimRobot {
   bool silent_logged_ = false;
   bool in_service_ = false;
   std::uint64_t rng_ = 0;
+  std::uint64_t rng_order_ = 0;
   SimRobotStats stats_{};
 };
 
