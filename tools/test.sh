@@ -1,35 +1,67 @@
 #!/usr/bin/env bash
-# One command: install what is missing, build (Release), run the default test set, on the host
-# and cross-built for aarch64 and armhf under qemu, and build bench/ and run it briefly.
-# Default set = every label but `bench`, `soak`.
+# One command: install what is missing, then every gate of CI (docs/RELIABILITY.md): the vcan suite
+# on the optimised build, lint, the whole suite under ASan+UBSan, fuzzing, bench, and ARM under qemu.
+#
+# Stages, one after the other (the vcan suite is real time inside User-Mode Linux: run beside a
+# build, even at nice 19, UML was starved for > 120 ms and the drives' SYNC watchdog tripped):
+#  1. release tree (gcc, what ships): the programs the vcan tests run (cms_vcan_programs) and the
+#     property test; the vcan suite (end to end over SocketCAN); the property test's 1000 cases.
+#  2. tools/lint.sh: clang-tidy and cppcheck over core/ and hal/, zero findings.
+#  3. preset asan (clang, ASan+UBSan, warnings as errors, fuzz targets in the same tree): every
+#     other test (all labels but vcan, bench, soak; ASan cannot map its shadow inside UML).
+#  4. tools/fuzz.sh: each libFuzzer target for CMS_FUZZ_SECONDS (30) on its seed corpus.
+#  5. bench/ built and run briefly, so a broken benchmark, WCET run or instruction count fails.
+#  6. the aarch64 and armhf builds and their tests under qemu (CMS_CROSS_TARGETS="" skips them).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
-tools/setup-deps.sh
-cmake --preset release
-cmake --build --preset release -j "$(nproc)"
-ctest --preset default
-echo "test.sh: host build and tests done at ${SECONDS} s"
+stage() { echo "test.sh: $* at ${SECONDS} s"; }
 
-# bench/ builds and runs briefly (tools/bench.sh makes the full run for docs/PERFORMANCE.md), so a
-# broken benchmark, WCET run or instruction count fails CI: the self-checks (KDL chain = our
-# kinematics, SVD accuracy), every benchmark once, a short WCET run, and the x86-64 instruction
-# counts, whose callgrind and qemu-plugin figures must agree cycle for cycle.
+tools/setup-deps.sh
+
+# 1. The optimised gcc build of what the vcan suite runs, the suite, the full property test.
+cmake --preset release
+cmake --build --preset release --target cms_vcan_programs test_ik_properties -j "$(nproc)"
+stage "release build (vcan programs, property test) done"
+ctest --preset vcan
+stage "vcan suite done"
+
+# The property test's full 1000 cases on the shipped code (the sanitizer tree runs every 10th).
+ctest --preset default -R '^test_ik_properties:'
+stage "release property test done"
+
+# 2. Static analysis.
+tools/lint.sh
+stage "lint done"
+
+# 3. The whole suite but vcan under ASan+UBSan (clang; also the warning-free clang build).
+cmake --preset asan
+cmake --build --preset asan
+stage "asan build done"
+ctest --preset asan
+stage "asan tests done"
+
+# 4. Fuzzing, bounded.
+tools/fuzz.sh --build build/asan --seconds "${CMS_FUZZ_SECONDS:-30}" --jobs 2
+stage "fuzzing done"
+
+# 5. bench/: the self-checks (KDL chain = our kinematics, SVD accuracy), every benchmark once, a
+# short WCET run, and the x86-64 instruction counts (callgrind and the qemu plugin must agree).
 cmake --preset bench
 cmake --build --preset bench
 build/bench/bench/cms_bench --self-check
 build/bench/bench/cms_bench --benchmark_min_time=0.01 --benchmark_repetitions=1
 build/bench/bench/cms_wcet --cycles 20000 --cold-seconds 1 --evict-mb 16
 CMS_INSN_TARGETS="" CMS_INSN_CYCLES=40 CMS_INSN_ADV_CYCLES=400 tools/instruction-counts.sh build/bench/insn-ci.json
-echo "test.sh: bench build and brief runs done at ${SECONDS} s"
+stage "bench build and brief runs done"
 
-# The same tests built for the ARM targets and run under qemu-user (toolchains/, presets aarch64
-# and armhf; test_cli-like tests that start host processes are not registered there, and
-# cross_sec5_matches_host compares the target's Section V run with the host's above).
-# CMS_CROSS_TARGETS="" skips them for a quick local run; CI runs both.
+# 6. The same tests built for the ARM targets and run under qemu (toolchains/, presets aarch64 and
+# armhf; tests that start host processes are built but not registered there, the property test
+# runs every 10th case, and cross_sec5_matches_host compares the target's Section V run with the
+# release build's cms-ik above).
 for target in ${CMS_CROSS_TARGETS-aarch64 armhf}; do
   cmake --preset "$target"
   cmake --build --preset "$target" -j "$(nproc)"
   ctest --preset "$target"
-  echo "test.sh: $target build and tests done at ${SECONDS} s"
+  stage "$target build and tests done"
 done

@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <csignal>
 #include <filesystem>
 #include <string>
@@ -116,7 +117,25 @@ std::string jcol(const char* prefix, int j, const char* suffix) {
   return std::string(prefix) + std::to_string(j) + suffix;
 }
 
-//! Rest, limits and completeness of a run stopped by `sig` after `after`.
+//! Waits until the log at `path` holds a cycle record (header line + one more): the loop runs and
+//! its signal handlers are in place. A fixed sleep from the spawn is not enough under a sanitizer
+//! on a loaded machine (start-up alone took > 400 ms there). False after `limit`.
+bool wait_for_first_record(const std::string& path, std::chrono::seconds limit) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end) {
+    std::FILE* f = std::fopen(path.c_str(), "r");
+    if (f != nullptr) {
+      int lines = 0;
+      for (int c = std::fgetc(f); c != EOF && lines < 2; c = std::fgetc(f)) lines += c == '\n' ? 1 : 0;
+      std::fclose(f);
+      if (lines >= 2) return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+//! Rest, limits and completeness of a run stopped by `sig` `after` its first cycle was logged.
 void check_signal_stop(int sig, const char* name, std::chrono::milliseconds after) {
   TempDir dir("rt-sig");
   const std::string log = dir.file("log.csv");
@@ -124,6 +143,7 @@ void check_signal_stop(int sig, const char* name, std::chrono::milliseconds afte
   const pid_t pid = spawn(dir, cms_ik_args({"run", "--drive", "sim", "--scenario", "paper-sec5", "--log", log,
                                             "--summary", sum, "--quiet"}));
   REQUIRE(pid > 0);
+  REQUIRE(wait_for_first_record(log, std::chrono::seconds(10)));
   std::this_thread::sleep_for(after);
   REQUIRE(kill(pid, sig) == 0);
   const Result r = wait_for(dir, pid, std::chrono::seconds(15));

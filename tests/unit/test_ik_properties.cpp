@@ -357,8 +357,8 @@ void run_case(int c, Stats& s, std::vector<double>* trace) {
 }
 
 //! CMS_PROP_CASE=<n> replays one case (e.g. a reported failure) instead of all.
-//! CMS_PROP_STRIDE=<k> runs every k-th case (the cross presets: qemu is ~20x slower, and the
-//! full set runs on the host; the seeds, and so each case run, are the same).
+//! CMS_PROP_STRIDE=<k> runs every k-th case (the cross and asan presets: qemu and ASan are 5-20x
+//! slower; the full set runs in the release tree; the seeds, and so each case run, are the same).
 void case_range(int& first, int& last, int& stride) {
   first = 0;
   last = kCases;
