@@ -298,8 +298,11 @@ TEST_CASE("cli: --silent-node, --fault-statusword, --duplicate-tpdo, --reorder-t
   CHECK(f.fault_statusword_at_s[2] < 0.0);
   CHECK(f.duplicate_tpdo_fraction == 0.25);
   CHECK(f.reorder_tpdo_fraction == 0.1);
-  const auto err = [](std::vector<std::string_view> a) {
-    a.insert(a.begin(), {"--iface", "x"});
+  // A fresh vector, not insert() at begin(): gcc 12 for armhf flags the latter's inlined
+  // relocation as a potential null dereference (-Wnull-dereference, a false positive).
+  const auto err = [](const std::vector<std::string_view>& tail) {
+    std::vector<std::string_view> a{"--iface", "x"};
+    for (const std::string_view t : tail) a.push_back(t);
     const auto r = hs::parse_cli(a);
     CHECK(!r.ok);
     return r.error;
