@@ -16,13 +16,6 @@ using namespace cms::core;
 
 namespace {
 
-bool all_finite(const Vec6& v) {
-  for (int i = 0; i < kJoints; ++i) {
-    if (!std::isfinite(v(i))) return false;
-  }
-  return true;
-}
-
 //! One IK cycle from the middle of the joint range with the loaded configuration:
 //! whatever validate() accepts must give a finite command inside (4) b-c.
 void check_ik(const ControllerConfig& cfg) {
@@ -31,7 +24,7 @@ void check_ik(const ControllerConfig& cfg) {
   IkState st;
   IkInput in{q, Vec6::Zero(), task_value(m, q) + Vec6::Constant(0.1), Vec6::Constant(0.5), true};
   const IkOutput out = ik_step(cfg, in, st);
-  CMS_FUZZ_CHECK(all_finite(out.u_rad_s), "an accepted configuration gives a finite command");
+  CMS_FUZZ_CHECK(out.u_rad_s.allFinite(), "an accepted configuration gives a finite command");
   for (int i = 0; i < kJoints; ++i) {
     const double vmax = m.qd_max_rad_s(i);
     const double dmax = cfg.ik.Ts_s * m.qdd_max_rad_s2(i);

@@ -21,13 +21,6 @@ namespace {
 constexpr double kRelTol = 1e-12;
 bool within(double x, double bound, double scale) { return x <= bound + kRelTol * std::fmax(std::fabs(bound), scale); }
 
-bool all_finite(const Vec6& v) {
-  for (int i = 0; i < kJoints; ++i) {
-    if (!std::isfinite(v(i))) return false;
-  }
-  return true;
-}
-
 //! The configurations the property test covers: the paper's, and the alternatives.
 ControllerConfig config_of(std::uint8_t v) {
   ControllerConfig c = paper_default();
@@ -78,7 +71,7 @@ bool reachable(const ControllerConfig& cfg, const Vec6& q_p, const Vec6& u_prev)
 //! (4) b-c and finiteness: hold for every input, whatever the state.
 void check_rates(const ControllerConfig& cfg, const Vec6& u, const Vec6& u_prev_raw) {
   const RobotModel& m = cfg.robot;
-  CMS_FUZZ_CHECK(all_finite(u), "the command is finite");
+  CMS_FUZZ_CHECK(u.allFinite(), "the command is finite");
   for (int i = 0; i < kJoints; ++i) {
     const double vmax = m.qd_max_rad_s(i);
     // The previous command as the step must treat it: non-finite as 0, beyond qd_max clamped.
@@ -105,7 +98,7 @@ void check_position(const ControllerConfig& cfg, const Vec6& q_p, const Vec6& u)
 }
 
 void check_status(const RobotModel& m, const IkInput& in, Status s) {
-  const bool q_finite = all_finite(in.q_meas_rad);
+  const bool q_finite = in.q_meas_rad.allFinite();
   CMS_FUZZ_CHECK(((s & kMeasRejected) != 0U) == !q_finite, "non-finite measured q is rejected with meas_rejected");
   if (q_finite) {
     CMS_FUZZ_CHECK(((s & kOutsideLimits) != 0U) == !inside(m, in.q_meas_rad),
@@ -116,7 +109,7 @@ void check_status(const RobotModel& m, const IkInput& in, Status s) {
     prev_ok = prev_ok && std::isfinite(in.u_prev_rad_s(i)) && std::fabs(in.u_prev_rad_s(i)) <= m.qd_max_rad_s(i);
   }
   CMS_FUZZ_CHECK(((s & kPrevCommandInvalid) != 0U) == !prev_ok, "an invalid previous command is reported");
-  if (q_finite && in.has_reference && !(all_finite(in.r_d) && all_finite(in.rd_dot))) {
+  if (q_finite && in.has_reference && !(in.r_d.allFinite() && in.rd_dot.allFinite())) {
     CMS_FUZZ_CHECK((s & kRefRejected) != 0U, "a non-finite reference is rejected with ref_rejected");
   }
   if (q_finite && !in.has_reference) CMS_FUZZ_CHECK((s & kRefRejected) == 0U, "no sample is not a rejected sample");
@@ -152,8 +145,8 @@ void single_step(const ControllerConfig& cfg, cms::fuzz::Bytes& b) {
   const IkOutput out = ik_step(cfg, in, st);
   check_rates(cfg, out.u_rad_s, in.u_prev_rad_s);
   check_status(m, in, out.diag.status);
-  if (!all_finite(in.q_meas_rad)) return;
-  const bool use_cmd = in.has_commanded && all_finite(in.q_cmd_rad);
+  if (!in.q_meas_rad.allFinite()) return;
+  const bool use_cmd = in.has_commanded && in.q_cmd_rad.allFinite();
   const Vec6 q_p = use_cmd ? in.q_cmd_rad : in.q_meas_rad;
   if ((out.diag.status & kPrevCommandInvalid) == 0U && inside(m, q_p) && reachable(cfg, q_p, in.u_prev_rad_s)) {
     check_position(cfg, q_p, out.u_rad_s);

@@ -13,13 +13,6 @@ using namespace cms::core;
 
 namespace {
 
-bool all_finite(const Vec6& v) {
-  for (int i = 0; i < kTask; ++i) {
-    if (!std::isfinite(v(i))) return false;
-  }
-  return true;
-}
-
 bool same_bits(const Vec6& a, const Vec6& b) { return std::memcmp(a.data(), b.data(), sizeof(double) * kTask) == 0; }
 
 //! Decodes `bytes` and checks everything the contract says about the verdict.
@@ -48,7 +41,7 @@ void check_decode(std::span<const std::uint8_t> bytes) {
   CMS_FUZZ_CHECK(bytes[0] == 'C' && bytes[1] == 'M' && bytes[2] == 'S' && bytes[3] == 'R', "accepted magic is CMSR");
   CMS_FUZZ_CHECK(bytes[4] == 1 && bytes[5] == 0, "accepted version is 1");
   CMS_FUZZ_CHECK((d.flags & ~kRefKnownFlags) == 0U, "accepted flags are known flags");
-  CMS_FUZZ_CHECK(all_finite(d.r_d) && all_finite(d.rd_dot), "accepted numbers are finite");
+  CMS_FUZZ_CHECK(d.r_d.allFinite() && d.rd_dot.allFinite(), "accepted numbers are finite");
   std::uint32_t crc = 0;
   for (std::size_t i = 0; i < 4; ++i) crc |= static_cast<std::uint32_t>(bytes[kRefOffCrc + i]) << (8U * i);
   CMS_FUZZ_CHECK(crc == crc32(bytes.first(kRefOffCrc)), "accepted CRC matches");
@@ -89,7 +82,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const DatagramError e = decode_datagram(wire, back);
   if ((d.flags & ~kRefKnownFlags) != 0U) {
     CMS_FUZZ_CHECK(e == DatagramError::UnknownFlags, "unknown flag bits are rejected as such");
-  } else if (!all_finite(d.r_d) || !all_finite(d.rd_dot)) {
+  } else if (!d.r_d.allFinite() || !d.rd_dot.allFinite()) {
     CMS_FUZZ_CHECK(e == DatagramError::NonFinite, "a non-finite number is rejected as such");
   } else {
     CMS_FUZZ_CHECK(e == DatagramError::None, "an encoded datagram decodes");

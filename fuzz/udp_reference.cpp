@@ -16,13 +16,6 @@ using namespace cms::core;
 
 namespace {
 
-bool all_finite(const Vec6& v) {
-  for (int i = 0; i < kTask; ++i) {
-    if (!std::isfinite(v(i))) return false;
-  }
-  return true;
-}
-
 std::uint64_t total(const StreamCounters& c) { return c.accepted + c.dropped() + c.after_end; }
 
 }  // namespace
@@ -91,8 +84,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         was_final = st == StreamState::TimedOut || st == StreamState::StartTimedOut;
         if (r.valid) {
           CMS_FUZZ_CHECK(ever_accepted, "no valid reference before an accepted sample");
-          CMS_FUZZ_CHECK(all_finite(r.r_d), "a valid reference has a finite r_d");
-          CMS_FUZZ_CHECK(all_finite(r.rd_dot), "a valid reference has a finite rd_dot");
+          CMS_FUZZ_CHECK(r.r_d.allFinite(), "a valid reference has a finite r_d");
+          CMS_FUZZ_CHECK(r.rd_dot.allFinite(), "a valid reference has a finite rd_dot");
         } else {
           CMS_FUZZ_CHECK(st == StreamState::Waiting || st == StreamState::StartTimedOut,
                          "only waiting/start timeout give no reference");

@@ -309,9 +309,27 @@ def check_host_sim_watchdog(path, problems, report):
         report.append("cms-host-sim: 6 SYNC watchdog trips, every node quick-stopped by it")
 
 
+def last_logged_targets(rows):
+    """(t_s, [q1..q6]) of the last log row with six finite targets, None if there is none."""
+    import math
+    for r in reversed(rows):
+        try:
+            q = [float(r[f"target{j}_rad"]) for j in range(1, 7)]
+        except (KeyError, ValueError, TypeError):  # TypeError: a row cut short (SIGKILL)
+            continue
+        if all(math.isfinite(x) for x in q):
+            return float(r["t_s"]), q
+    return None
+
+
+def target_counts(cd, q):
+    """The RPDO1 target counts per node of joint targets q (rad), by the can_drive units."""
+    return {n: round(cd["zero_offset_counts"][n - 1] + cd["sign"][n - 1] * q[n - 1] * cd["counts_per_rad"][n - 1])
+            for n in NODES}
+
+
 def check_partial_log(frames, base, cfg, log_path, problems, report):
     import csv
-    import math
     try:
         with open(log_path, newline="") as f:
             rows = list(csv.DictReader(f))
@@ -319,20 +337,11 @@ def check_partial_log(frames, base, cfg, log_path, problems, report):
         problems.append(f"run log {log_path}: {e}")
         return
     cd = cfg["can_drive"]
-    last = None
-    for r in reversed(rows):
-        try:
-            q = [float(r[f"target{j}_rad"]) for j in range(1, 7)]
-        except (KeyError, ValueError, TypeError):  # TypeError: a row cut short (SIGKILL)
-            continue
-        if all(math.isfinite(x) for x in q):
-            last = (float(r["t_s"]), q)
-            break
+    last = last_logged_targets(rows)
     if last is None:
         problems.append(f"run log {log_path}: no cycle with targets ({len(rows)} rows)")
         return
-    want = {n: round(cd["zero_offset_counts"][n - 1] + cd["sign"][n - 1] * last[1][n - 1] * cd["counts_per_rad"][n - 1])
-            for n in NODES}
+    want = target_counts(cd, last[1])
     enabled = [b for b in rpdo_batches(frames, base) if b[1] == 0x000F and len(b[2]) == 6]
     hits = [i for i, b in enumerate(enabled) if all(abs(b[2][n] - want[n]) <= 1 for n in NODES)]
     if not hits:
@@ -344,7 +353,6 @@ def check_partial_log(frames, base, cfg, log_path, problems, report):
 
 def check_run_log(frames, base, cfg, log_path, summary_path, fault_at, fault_text, problems, report):
     import csv
-    import math
     try:
         with open(summary_path) as f:
             s = json.load(f)
@@ -378,22 +386,13 @@ def check_run_log(frames, base, cfg, log_path, summary_path, fault_at, fault_tex
             break
     # The last logged cycle with targets must be the last operation-enabled RPDO1 batch on the wire.
     cd = cfg["can_drive"]
-    last = None
-    for r in reversed(rows):
-        try:
-            q = [float(r[f"target{j}_rad"]) for j in range(1, 7)]
-        except (KeyError, ValueError, TypeError):  # TypeError: a row cut short (SIGKILL)
-            continue
-        if all(math.isfinite(x) for x in q):
-            last = (float(r["t_s"]), q)
-            break
+    last = last_logged_targets(rows)
     enabled = [b for b in rpdo_batches(frames, base) if b[1] == 0x000F and len(b[2]) == 6]
     if last is None or not enabled:
         problems.append("no logged cycle with targets" if last is None else "no operation-enabled RPDO1 batch on the wire")
         return
     t_wire, _, counts = enabled[-1]
-    want = {n: round(cd["zero_offset_counts"][n - 1] + cd["sign"][n - 1] * last[1][n - 1] * cd["counts_per_rad"][n - 1])
-            for n in NODES}
+    want = target_counts(cd, last[1])
     if any(abs(want[n] - counts[n]) > 1 for n in NODES):
         problems.append(f"run log: the targets of its last cycle (t = {last[0]} s) are not the last RPDO1 batch on "
                         f"the wire (at {t_wire:.6f}): log {want}, wire {counts}: the log ends early")
