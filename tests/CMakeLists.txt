@@ -6,17 +6,29 @@ include(doctest)
 add_library(cms_test_main STATIC support/doctest_main.cpp)
 target_link_libraries(cms_test_main PUBLIC doctest::doctest)
 
-# cms_add_test(NAME <exe> LABEL <label> SOURCES <files...> [LIBS <libs...>])
+# cms_add_test(NAME <exe> LABEL <label> SOURCES <files...> [LIBS <libs...>] [HOST_ONLY]
+#              [RUNS <program target>])
+# HOST_ONLY: the test starts host processes (python3, a program) by a shell command, which
+# cannot run under qemu-user: not built when cross-compiling (the cross trees compile every
+# target the product ships; tests/cross/ checks the executable itself by comparing its Section V
+# run with the host's). RUNS <target>: the test starts <target>'s executable, found through
+# CMS_<TARGET>_EXE (cms-ik: CMS_IK_EXE), built first; implies HOST_ONLY.
 function(cms_add_test)
-  cmake_parse_arguments(T "" "NAME;LABEL" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "HOST_ONLY" "NAME;LABEL;RUNS" "SOURCES;LIBS" ${ARGN})
+  if(CMAKE_CROSSCOMPILING AND (T_HOST_ONLY OR T_RUNS))
+    return()
+  endif()
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE cms::core cms_test_main ${T_LIBS})
   target_include_directories(${T_NAME} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${T_NAME} PRIVATE CMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                CMS_BINARY_DIR="${PROJECT_BINARY_DIR}")
   cms_set_warnings(${T_NAME})
-  if(CMAKE_CROSSCOMPILING AND T_NAME IN_LIST CMS_HOST_ONLY_TESTS)
-    return()  # built (it must compile for the target), not registered
+  if(T_RUNS)
+    add_dependencies(${T_NAME} ${T_RUNS})
+    string(TOUPPER "${T_RUNS}" _var)
+    string(REPLACE "-" "_" _var "${_var}")
+    target_compile_definitions(${T_NAME} PRIVATE ${_var}_EXE="$<TARGET_FILE:${T_RUNS}>")
   endif()
   doctest_discover_tests(${T_NAME} TEST_PREFIX "${T_NAME}:" PROPERTIES LABELS ${T_LABEL})
   if(CMAKE_CROSSCOMPILING)
@@ -30,13 +42,6 @@ function(cms_add_test)
     set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${_labels_file}")
   endif()
 endfunction()
-
-# Cross builds (toolchains/, presets aarch64 and armhf) run the tests under qemu-user. These
-# executables start host processes (the cms-ik executable, python3) by a shell command, which
-# cannot run a target binary there: built, but not registered (an area's tests.cmake may
-# list(APPEND) its own). The cross preset checks the executable itself by comparing its
-# Section V run with the host's (tests/cross/).
-set(CMS_HOST_ONLY_TESTS test_cli test_udp_reference test_udp_run test_config)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/tests.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/unit/oracle_tests.cmake OPTIONAL)

@@ -56,7 +56,7 @@ CMS_INSN_TARGETS="" CMS_INSN_CYCLES=40 CMS_INSN_ADV_CYCLES=400 tools/instruction
 stage "bench build and brief runs done"
 
 # 6. The same tests built for the ARM targets and run under qemu (toolchains/, presets aarch64 and
-# armhf; tests that start host processes are built but not registered there, the property test
+# armhf; tests that start host processes are not built there (HOST_ONLY, RUNS), the property test
 # runs every 10th case, and cross_sec5_matches_host compares the target's Section V run with the
 # release build's cms-ik above).
 for target in ${CMS_CROSS_TARGETS-aarch64 armhf}; do

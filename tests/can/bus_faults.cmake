@@ -6,11 +6,8 @@
 # before the injected fault, the summary names it). Runs are short: the fault comes 1 s after the
 # first SYNC, --duration 3 leaves room for the detection (heartbeat: 300 ms).
 
-# Overruns are the test machine's (User-Mode Linux on a shared, loaded host), not the fault's: up
-# to 50 in a row are tolerated here (the loop skips, never catches up; the trace's limit check and
-# the replay on the run's own schedule still hold), so a busy host does not end a run early.
-set(_tolerant "--max-overruns 50")
-set(_short "--scenario paper-sec5 --duration 3 ${_tolerant}")
+# (Every case tolerates 50 overruns in a row: _run_common in tests.cmake.)
+set(_short "--scenario paper-sec5 --duration 3")
 set(_stop "--quick-stop")  # every node got quick stop holding its last target, nothing enabled after it
 
 # A node that never answers anything (no boot-up, heartbeat or SDO answer, though it runs):
@@ -64,14 +61,15 @@ cms_add_can_case(can_tpdo_reordered EXIT 0 SIM "--reorder-tpdo 0.2 --seed 4"
                  SUMMARY "sum(s['can']['tpdo_missing']) > 150" "s['can']['tpdos_late'] > 150")
 
 # Unrelated traffic at full bus load: two generators a frame every 0.25 ms each, 8000 frames/s of
-# 8 bytes, about what a saturated 1 Mbit/s bus carries; same period, same motion.
+# 8 bytes, about what a saturated 1 Mbit/s bus carries; same period, same motion (2 of 357
+# periods with a TPDO1 after the next SYNC in a quiet run: the simulator's, see CYCLIC).
 cms_add_can_case(can_noise_full_load EXIT 0 RUN "${_short} ${_uml_allowance}" CYCLIC REPLAY paper-sec5 3
                  SUMMARY "s['can']['unexpected_frames'] == 0" CASE_ARGS --noise-gap 0.25)
 
 # Error frames on vcan0 (cansend: an 8-digit ID with CAN_ERR_FLAG 0x20000000): a controller
 # problem (CAN_ERR_CRTL, RX error warning) is counted and ridden through; bus-off (CAN_ERR_BUSOFF)
 # is a fault: quick stop, named, exit 3.
-cms_add_can_case(can_fault_bus_off EXIT 3 RUN "--scenario paper-sec5 --duration 4 ${_tolerant} ${_uml_allowance}"
+cms_add_can_case(can_fault_bus_off EXIT 3 RUN "--scenario paper-sec5 --duration 4 ${_uml_allowance}"
                  MSG "CAN bus-off (error frame: bus-off)" TRACE "${_stop}"
                  SUMMARY "s['can']['bus']['controller_problems'] >= 1" "s['can']['bus']['bus_off_events'] >= 1"
                  CASE_ARGS --cansend-at "1.5 20000004#0004000000000000" --cansend-at "2.5 20000040#0000000000000000"
@@ -82,6 +80,6 @@ cms_add_can_case(can_fault_bus_off EXIT 3 RUN "--scenario paper-sec5 --duration 
 # seen on the wire and in cms-host-sim's summary. cms-ik's own summary is never written; its log
 # has the cycles its writer thread got out before the kill.
 set(_k "${_can_out}/can_controller_sigkill")
-cms_add_can_case(can_controller_sigkill EXIT 137 RUN "--scenario paper-sec5 --duration 6 ${_tolerant} ${_uml_allowance}"
+cms_add_can_case(can_controller_sigkill EXIT 137 RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}"
                  SIGNAL_AT 2.5 KILL
                  TRACE "--sync-watchdog 250 --host-sim-out ${_k}/host-sim.out --partial-log ${_k}/run.csv")

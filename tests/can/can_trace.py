@@ -83,7 +83,7 @@ def cyclic_end(frames, base):
     return len(frames)
 
 
-def check_cyclic(frames, base, period_s, hb_period_s, problems, report):
+def check_cyclic(frames, base, period_s, hb_period_s, problems, report, late_allowed=0):
     # The cyclic phase: from the first SYNC to the normal stop's first controlword (the stop
     # sequence, protocol "Start-up and shut-down", has its own SYNCs).
     frames = frames[:cyclic_end(frames, base)]
@@ -92,6 +92,7 @@ def check_cyclic(frames, base, period_s, hb_period_s, problems, report):
         problems.append(f"only {len(syncs)} SYNC frames in the trace")
         return
     bad_periods = 0
+    late_periods = 0  # a drive's TPDO1 after the next SYNC: missing in one period, two in the next
     first_bad = None
     for a, b in zip(syncs, syncs[1:]):
         seen = {"tpdo": [], "rpdo": []}
@@ -107,7 +108,11 @@ def check_cyclic(frames, base, period_s, hb_period_s, problems, report):
         ok = sorted(seen["tpdo"]) == list(NODES) and sorted(seen["rpdo"]) == list(NODES)
         # Unrelated (noise) traffic is not ours to judge; protocol frames other than these are.
         ours = [o for o in others if o != "extended" and kind(int(o, 16), base)[0] != "other"]
-        if not ok or ours:
+        late = (not ok and not ours and sorted(seen["rpdo"]) == list(NODES)
+                and all(n in NODES and seen["tpdo"].count(n) <= 2 for n in seen["tpdo"]))
+        if late and late_periods < late_allowed:
+            late_periods += 1
+        elif not ok or ours:
             bad_periods += 1
             if first_bad is None:
                 first_bad = (f"period after SYNC at {frames[a][0]:.6f}: TPDO nodes {sorted(seen['tpdo'])}, "
@@ -117,7 +122,9 @@ def check_cyclic(frames, base, period_s, hb_period_s, problems, report):
     median = dts_sorted[len(dts) // 2]
     report.append(f"cyclic: {len(syncs)} SYNC, period median {median * 1e3:.3f} ms, "
                   f"min {dts_sorted[0] * 1e3:.3f} ms, max {dts_sorted[-1] * 1e3:.3f} ms; "
-                  f"{len(syncs) - 1 - bad_periods} of {len(syncs) - 1} periods with exactly 6 TPDO1 + 6 RPDO1")
+                  f"{len(syncs) - 1 - bad_periods - late_periods} of {len(syncs) - 1} periods with exactly 6 TPDO1 + 6 RPDO1"
+                  + (f", {late_periods} with a TPDO1 after the next SYNC (at most {late_allowed} allowed)"
+                     if late_allowed else ""))
     if abs(median - period_s) > 0.1 * period_s:
         problems.append(f"SYNC period median {median * 1e3:.3f} ms, expected {period_s * 1e3:.1f} ms")
     if bad_periods:
@@ -414,6 +421,8 @@ def main():
     ap.add_argument("trace")
     ap.add_argument("--node-base", type=int, default=1)
     ap.add_argument("--cyclic", action="store_true")
+    ap.add_argument("--allow-late-tpdo-periods", type=int, default=0, metavar="N",
+                    help="--cyclic: up to N periods whose only defect is a TPDO1 that came after the next SYNC")
     ap.add_argument("--limits", metavar="CONFIG_JSON")
     ap.add_argument("--no-target-after-fault", action="store_true")
     ap.add_argument("--period-ms", type=float, default=12.0)
@@ -440,7 +449,8 @@ def main():
         problems.append("the trace is empty")
     else:
         if a.cyclic:
-            check_cyclic(frames, a.node_base, a.period_ms / 1e3, a.heartbeat_ms / 1e3, problems, report)
+            check_cyclic(frames, a.node_base, a.period_ms / 1e3, a.heartbeat_ms / 1e3, problems, report,
+                         a.allow_late_tpdo_periods)
         if a.limits:
             with open(a.limits) as f:
                 check_limits(frames, a.node_base, json.load(f), problems, report, a.tolerance_rad)

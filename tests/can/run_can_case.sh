@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # One end-to-end CAN case on vcan0: cms-host-sim (the six drives) and cms-ik run --drive can,
 # with a candump -L trace of the wire kept as an artifact, then the case's checks.
-# Runs where vcan0 exists (tests/vcan/vcan-env.sh run puts it inside User-Mode Linux if needed).
+# Two phases: `run` where vcan0 exists (tests/vcan/vcan-env.sh run puts it inside User-Mode Linux
+# if needed) and `check` on the artifacts. --vcan-env SH runs the first through SH (state from
+# VCAN_ENV_STATE, --job-timeout S, default 120) and the second here, on the host: a Python or
+# can_replay start inside UML costs seconds of its one CPU. Without it both run here.
 #
 # run_can_case.sh --out DIR --cms-ik EXE --host-sim EXE --expect-exit N [--expect-msg TEXT]...
 #   [--sim-args "ARGS"] [--run-args "ARGS"] [--trace "CHECK ARGS"] [--compare LOG [--compare-until S]]
@@ -29,9 +32,13 @@ iface=vcan0
 out="" cms_ik="" host_sim="" expect_exit="" sim_args="" run_args="" trace_args="" compare="" compare_until=""
 kill_at="" noise=0 replay="" replay_args="" sender="" signal_at="" signal_name=""
 msgs=() summary_checks=() cansends=()
-noise_gap=0.5 complete=0 fault_at=""
+noise_gap=0.5 complete=0 fault_at="" phase=all vcan_env="" job_timeout=120
+all_args=("$@")
 while [ $# -gt 0 ]; do
   case "$1" in
+    --phase) phase="$2"; shift 2 ;;
+    --vcan-env) vcan_env="$2"; shift 2 ;;
+    --job-timeout) job_timeout="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --cms-ik) cms_ik="$2"; shift 2 ;;
     --host-sim) host_sim="$2"; shift 2 ;;
@@ -63,11 +70,26 @@ done
 if [ -n "$signal_at" ] && [ -z "$signal_name" ]; then
   echo "run_can_case: --signal-controller-at needs --signal NAME" >&2; exit 2
 fi
-rm -rf "$out" && mkdir -p "$out"
+case "$phase" in run | check | all) ;; *) echo "run_can_case: --phase must be run, check or all" >&2; exit 2 ;; esac
 fail=0
 note() { echo "run_can_case: $*"; }
 bad() { echo "FAIL: $*"; fail=1; }
 
+if [ -n "$vcan_env" ] && [ "$phase" = all ]; then
+  rm -rf "$out" && mkdir -p "$out"
+  "$vcan_env" run --timeout "$job_timeout" bash "${BASH_SOURCE[0]}" "${all_args[@]}" --vcan-env "" --phase run
+  job_rc=$?
+  [ "$job_rc" = 0 ] || bad "the run phase failed (exit $job_rc) where vcan0 is"
+  if [ ! -s "$out/run.rc" ]; then
+    echo "FAIL: the run phase left no result ($out/run.rc): no checks"
+    exit 1
+  fi
+  phase=check
+fi
+
+# --- run phase (where vcan0 is) -----------------------------------------------------------
+if [ "$phase" != check ]; then
+rm -rf "$out" && mkdir -p "$out"
 "$cms_ik" config --dump > "$out/config.json"
 # During the run every file lives in memory: inside User-Mode Linux a write to the host's file
 # system (hostfs) holds up the whole single-CPU kernel, the 12 ms loop included, for as long as
@@ -181,6 +203,12 @@ echo "--- cms-host-sim"; cat "$out/host-sim.out"
 [ -f "$out/cansend.out" ] && cat "$out/cansend.out"
 [ -f "$out/sender.out" ] && { echo "--- sender"; cat "$out/sender.out"; }
 echo "---"
+echo "$rc" > "$out/run.rc"
+[ "$phase" = run ] && exit "$fail"
+fi
+
+# --- check phase (on the artifacts in $out) ----------------------------------------------------
+read -r rc < "$out/run.rc" || { echo "FAIL: no $out/run.rc (the run phase did not finish)"; exit 1; }
 
 [ "$rc" = "$expect_exit" ] || bad "cms-ik run exit code $rc, expected $expect_exit"
 for m in "${msgs[@]}"; do

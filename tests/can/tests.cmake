@@ -23,7 +23,11 @@ set(_can_out "${CMAKE_BINARY_DIR}/can-artifacts")
 # wake-up by up to ~30 ms under load, which is the test machine, not the controller; the 3-period
 # watchdog itself is tested in tests/host_sim/.
 set(_sim_common "--priority 60 --sync-watchdog-periods 10")
-set(_run_common "--realtime")
+# The overrun stop (5 in a row, tested in process: test_rt_loop) is not under test here: inside
+# UML 6 in a row were seen in a quiet Section V run (175 of 941 cycles overran), up to ~40 with
+# the host's cores busy. 50 are tolerated; the loop skips periods and never catches up, and the
+# trace's limit checks and the replay on the run's own schedule hold whatever it skipped.
+set(_run_common "--realtime --max-overruns 50")
 # Inside UML the drives' TPDOs come up to a few ms late and a cycle now and then misses them
 # (a few % of the cycles, sometimes three in a row): the collect deadline is 5 ms there
 # (uml-strict.json), and where a run must ride through to its end rather than test the
@@ -49,8 +53,11 @@ function(cms_add_can_case name)
   # Every case: no target beyond a joint limit or beyond Ts qd_max from the last one was ever on
   # the wire, and none with "operation enabled" after an EMCY or quick stop.
   set(trace "--limits ${_can_out}/${name}/config.json --no-target-after-fault")
+  # CYCLIC: per period one SYNC, six RPDO1 and six TPDO1, nothing else of the protocol. The TPDO1
+  # timing is the drives' simulator's: sharing UML's one CPU with a noise generator, it now and
+  # then answers after the next SYNC (0-3 periods of 635 in quiet runs), up to 10 such periods pass.
   if(C_CYCLIC)
-    string(APPEND trace " --cyclic")
+    string(APPEND trace " --cyclic --allow-late-tpdo-periods 10")
   endif()
   if(C_TRACE)
     string(APPEND trace " ${C_TRACE}")
@@ -77,7 +84,9 @@ function(cms_add_can_case name)
     list(APPEND args --signal-controller-at ${_at} --signal ${_sig})
   endif()
   list(APPEND args ${C_CASE_ARGS})
-  cms_add_vcan_test(NAME ${name} TIMEOUT 120 COMMAND bash "${_can_dir}/run_can_case.sh" ${args})
+  # The run inside UML, the checks (Python, can_replay) on the host: run_can_case.sh --vcan-env.
+  cms_add_vcan_test(NAME ${name} TIMEOUT 120 SUBMITS_JOBS
+                    COMMAND bash "${_can_dir}/run_can_case.sh" ${args} --vcan-env "${CMS_VCAN_ENV}" --job-timeout 120)
   # Alone on the machine: a unit test beside it would take the CPU that UML's timing needs.
   set_property(TEST ${name} PROPERTY RUN_SERIAL TRUE)
 endfunction()
@@ -110,9 +119,9 @@ cms_add_can_case(can_tpdo_loss_10 EXIT 0 SIM "--drop-tpdo 0.1 --max-drop-burst 2
                  RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}" REPLAY paper-sec5 6
                  SUMMARY "sum(s['can']['tpdo_missing']) > 100" "s['drive']['predicted_measurements'] > 100")
 
-# The rest of the fault matrix (docs/RELIABILITY.md), opt-in until each case has passed
-# repeatedly inside User-Mode Linux on a quiet machine: -DCMS_VCAN_FAULT_MATRIX=ON.
-option(CMS_VCAN_FAULT_MATRIX "Register the fault-matrix vcan cases (bus_faults, stream_faults)" OFF)
+# The rest of the fault matrix (docs/RELIABILITY.md), in CI; -DCMS_VCAN_FAULT_MATRIX=OFF leaves
+# these 22 cases out of a quick local run.
+option(CMS_VCAN_FAULT_MATRIX "Register the fault-matrix vcan cases (bus_faults, stream_faults)" ON)
 if(CMS_VCAN_FAULT_MATRIX)
   # The bus's faults (silent node, heartbeat loss per node, fault statusword, TPDO loss, delay,
   # duplicates and reordering, full bus load, bus-off, SIGKILL of the controller).

@@ -15,7 +15,7 @@ struct Run {
 };
 
 Run run(const std::string& args) {
-  const std::string cmd = std::string(CMS_BINARY_DIR) + "/host_sim/cms-host-sim " + args + " 2>&1";
+  const std::string cmd = std::string(CMS_HOST_SIM_EXE) + " " + args + " 2>&1";
   Run r;
   std::FILE* p = popen(cmd.c_str(), "r");
   REQUIRE(p != nullptr);

@@ -6,7 +6,5 @@ cms_add_test(NAME test_host_sim LABEL unit
 cms_add_test(NAME test_host_sim_dbc LABEL unit SOURCES host_sim/test_dbc.cpp LIBS cms::hal)
 if(TARGET cms-host-sim)
   # Starts the executable by a shell command: host builds only.
-  list(APPEND CMS_HOST_ONLY_TESTS test_host_sim_exe)
-  cms_add_test(NAME test_host_sim_exe LABEL unit SOURCES host_sim/test_host_sim_exe.cpp)
-  add_dependencies(test_host_sim_exe cms-host-sim)
+  cms_add_test(NAME test_host_sim_exe LABEL unit SOURCES host_sim/test_host_sim_exe.cpp RUNS cms-host-sim)
 endif()

@@ -2,9 +2,7 @@
 # format, round trip, every rejected kind of value, the CLI, tools/plot_log.py.
 find_package(nlohmann_json 3 REQUIRED)
 cms_add_test(NAME test_config LABEL integration SOURCES integration/test_config.cpp
-             LIBS cms_app nlohmann_json::nlohmann_json)
-add_dependencies(test_config cms-ik)
-target_compile_definitions(test_config PRIVATE CMS_IK_EXE="$<TARGET_FILE:cms-ik>")
+             LIBS cms_app nlohmann_json::nlohmann_json RUNS cms-ik)
 
 # Debian's interpreter first: python3-matplotlib is installed for it, while a
 # python3 earlier on PATH (pyenv, venv) may lack it.

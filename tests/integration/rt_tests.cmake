@@ -7,8 +7,6 @@ cms_add_test(NAME test_rt_equivalence LABEL integration SOURCES integration/test
 # Its own executable: alloc_counter.cpp replaces the global allocator.
 cms_add_test(NAME test_rt_alloc LABEL integration SOURCES integration/test_rt_alloc.cpp support/alloc_counter.cpp
              LIBS cms_app)
-# It starts the cms-ik executable (and signals it): like test_cli, host-only when cross-compiling.
-list(APPEND CMS_HOST_ONLY_TESTS test_rt_process)
-cms_add_test(NAME test_rt_process LABEL integration SOURCES integration/test_rt_process.cpp LIBS cms_app)
-add_dependencies(test_rt_process cms-ik)
-target_compile_definitions(test_rt_process PRIVATE CMS_IK_EXE="$<TARGET_FILE:cms-ik>")
+# It starts the cms-ik executable (and signals it).
+cms_add_test(NAME test_rt_process LABEL integration SOURCES integration/test_rt_process.cpp LIBS cms_app
+             RUNS cms-ik)

@@ -2,9 +2,7 @@
 # the paper's Section V run checked from its log, the built-ins, and the cms-ik executable.
 cms_add_test(NAME test_reference_csv LABEL integration SOURCES integration/test_reference_csv.cpp LIBS cms_app)
 cms_add_test(NAME test_paper_sec5 LABEL integration SOURCES integration/test_paper_sec5.cpp LIBS cms_app)
-cms_add_test(NAME test_cli LABEL integration SOURCES integration/test_cli.cpp LIBS cms_app)
-# The test drives the real executable: it must exist, and the test must know where.
-add_dependencies(test_cli cms-ik)
-target_compile_definitions(test_cli PRIVATE CMS_IK_EXE="$<TARGET_FILE:cms-ik>")
+# The test drives the real executable.
+cms_add_test(NAME test_cli LABEL integration SOURCES integration/test_cli.cpp LIBS cms_app RUNS cms-ik)
 cms_add_test(NAME test_scenarios LABEL integration SOURCES integration/test_scenarios.cpp LIBS cms_app)
 cms_add_test(NAME test_lock_demo LABEL integration SOURCES integration/test_lock_demo.cpp LIBS cms_app)

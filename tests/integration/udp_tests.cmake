@@ -6,8 +6,7 @@ cms_add_test(NAME test_stream_filter LABEL unit SOURCES unit/test_stream_filter.
 find_package(Threads REQUIRED)
 # alloc_counter.cpp replaces the global allocator: this executable only.
 cms_add_test(NAME test_udp_reference LABEL integration
-             SOURCES integration/test_udp_reference.cpp support/alloc_counter.cpp LIBS cms_app Threads::Threads)
+             SOURCES integration/test_udp_reference.cpp support/alloc_counter.cpp LIBS cms_app Threads::Threads
+             HOST_ONLY)
 # End to end: the real cms-ik run --udp fed by the Python sender (about 3 s).
-cms_add_test(NAME test_udp_run LABEL integration SOURCES integration/test_udp_run.cpp LIBS cms_app)
-add_dependencies(test_udp_run cms-ik)
-target_compile_definitions(test_udp_run PRIVATE CMS_IK_EXE="$<TARGET_FILE:cms-ik>")
+cms_add_test(NAME test_udp_run LABEL integration SOURCES integration/test_udp_run.cpp LIBS cms_app RUNS cms-ik)

@@ -1,7 +1,7 @@
 #!/bin/bash
 # Self-test of vcan-env.sh `run` (on the host, against the started environment): exit codes,
 # stdout/stderr complete and apart, cwd and environment, the timeout, clean-up of background
-# processes a job leaves behind; prints the per-job overhead.
+# processes a job leaves behind, recovery from a stalled UML; prints the per-job overhead.
 # Usage: test_vcan_env.sh VCAN_ENV_SH STATE_DIR
 set -uo pipefail
 ENV_SH=$1
@@ -51,6 +51,24 @@ ip -brief link show dev vcan0 | grep -q UP && echo "vcan0 is up"
 EOS
 chmod +x "$tmp/job.sh"
 check "a shell script job sees vcan0 up" [ "$(run "$tmp/job.sh")" = "vcan0 is up" ]
+
+# A job server that stops answering (a UML kernel seen once in CI to sleep through its timer):
+# the host notices by the heartbeat's age, boots a fresh UML and runs the command once more there.
+if "$ENV_SH" --state "$STATE" status | grep -q '^uml running'; then
+  jobs_dir="$(cat "$STATE/rundir")/jobs"
+  t0=$SECONDS
+  VCAN_ENV_STALL_TIMEOUT=3 run bash -c '
+    if [ -e "$1/first" ]; then echo "second attempt"; exit 0; fi
+    touch "$1/first"; echo 60 > "$2/pause.tmp" && mv "$2/pause.tmp" "$2/pause.ctl"; sleep 50' \
+    _ "$tmp" "$jobs_dir" > "$tmp/out" 2> "$tmp/err"
+  rc=$?
+  check "a stalled job server is detected and the command retried in a fresh UML (rc $rc)" [ $rc = 0 ]
+  check "... whose run is the one that counts" grep -qx "second attempt" "$tmp/out"
+  check "... within seconds ($((SECONDS - t0)) s)" [ $((SECONDS - t0)) -lt 40 ]
+  check "... and says so" grep -q "stopped (no heartbeat" "$tmp/err"
+  check "... and which attempt" grep -q "retry 1 of 1" "$tmp/err"
+  check "... and the fresh UML serves the next job" [ "$(run echo fresh)" = fresh ]
+fi
 
 t0=${EPOCHREALTIME//[.,]/}
 for _ in 1 2 3 4 5; do run true; done

@@ -32,7 +32,7 @@ add_test(NAME vcan_env_wrapper
          COMMAND bash "${CMAKE_CURRENT_LIST_DIR}/test_vcan_env.sh" "${CMS_VCAN_ENV}"
                  "${CMS_VCAN_STATE}")
 set_tests_properties(vcan_env_wrapper PROPERTIES FIXTURES_REQUIRED vcan RESOURCE_LOCK vcan0
-                     LABELS vcan TIMEOUT 180)
+                     LABELS vcan TIMEOUT 240)
 
 cms_add_vcan_test(NAME vcan_smoke_candump TIMEOUT 60
                   COMMAND bash "${CMAKE_CURRENT_LIST_DIR}/smoke_candump.sh" "${CMAKE_CURRENT_BINARY_DIR}"

@@ -6,7 +6,8 @@
 # A job is a directory RUN/jobs/ID.job (renamed into place whole by the host) with files cwd,
 # env (`export -p`), cmd (`__vcan_argv=(ARGV...)`), timeout (s), empty out/err and FIFOs
 # out.pipe/err.pipe; this server runs it and writes rc last. ID.cancel asks to kill job ID;
-# halt.ctl asks to halt. Being PID 1, this script must never exit: it halts the kernel.
+# halt.ctl asks to halt; pause.ctl (seconds) stops the server that long (a test of the host's
+# stall detection). RUN/heartbeat is rewritten every second while the server runs. Being PID 1, this script must never exit: it halts the kernel.
 RUN=$1
 IDLE=${2:-900}
 J=$RUN/jobs
@@ -119,8 +120,12 @@ try_finish_job() {
 }
 
 last=$SECONDS
+beat=-1
 shopt -s nullglob
 while :; do
+  # A heartbeat for the host, once a second: a server that stops iterating (a UML kernel that
+  # lost its timer and sleeps, seen once in CI) is told from a long job by its age.
+  if ((SECONDS != beat)); then beat=$SECONDS; echo "$EPOCHSECONDS" > "$RUN/heartbeat"; fi
   for j in "$J"/*.job; do
     [ -n "${claimed[$j]:-}" ] && continue
     claimed[$j]=1
@@ -141,6 +146,16 @@ while :; do
     rm -f "$c"
   done
   [ -e "$J/halt.ctl" ] && break
+  if [ -e "$J/pause.ctl" ]; then  # fault injection for test_vcan_env.sh: a server that stops
+    read -r p < "$J/pause.ctl"
+    rm -f "$J/pause.ctl"
+    if [[ $p =~ ^[0-9]+$ ]]; then
+      log "pausing for $p s (pause.ctl)"
+      nap "$p"
+    else
+      log "pause.ctl without whole seconds in it ('$p'): ignored"
+    fi
+  fi
   if (( SECONDS - last > IDLE )); then
     if [ ${#pid_of[@]} = 0 ] && [ ${#rc_of[@]} = 0 ]; then
       log "no job for $IDLE s: halting (VCAN_ENV_IDLE_TIMEOUT)"

@@ -5,7 +5,8 @@
 #   vcan-env.sh [--state DIR] start          bring vcan0 up (host, or boot UML in the background)
 #   vcan-env.sh [--state DIR] run [--timeout S] CMD [ARG...]
 #                                            run CMD where vcan0 is, in this cwd and environment;
-#                                            exit with CMD's exit code (124: timed out)
+#                                            exit with CMD's exit code (124: timed out; 125: the
+#                                            environment failed, after a restart and a retry)
 #   vcan-env.sh [--state DIR] stop           halt UML (kill it if it does not halt), remove state
 #   vcan-env.sh [--state DIR] status         say which mode is active; 0 if usable
 #
@@ -14,7 +15,8 @@
 # VCAN_ENV_MODE=auto|host|uml (auto), VCAN_ENV_TIMEOUT (per run, 300 s),
 # VCAN_ENV_BOOT_TIMEOUT (60 s), VCAN_ENV_IDLE_TIMEOUT (UML halts itself after this long
 # without jobs, 900 s), VCAN_ENV_MAX_LIFETIME (UML is killed after this long, 14400 s),
-# VCAN_ENV_MEM (UML memory, 384M).
+# VCAN_ENV_MEM (UML memory, 384M), VCAN_ENV_STALL_TIMEOUT (the job server's heartbeat may be this
+# old, 30 s), VCAN_ENV_RETRIES (attempts more after the environment failed, 1).
 set -uo pipefail
 
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -24,6 +26,8 @@ BOOT_TIMEOUT=${VCAN_ENV_BOOT_TIMEOUT:-60}
 IDLE_TIMEOUT=${VCAN_ENV_IDLE_TIMEOUT:-900}
 MAX_LIFETIME=${VCAN_ENV_MAX_LIFETIME:-14400}
 UML_MEM=${VCAN_ENV_MEM:-384M}
+STALL_TIMEOUT=${VCAN_ENV_STALL_TIMEOUT:-30}
+RETRIES=${VCAN_ENV_RETRIES:-1}
 HALT_TIMEOUT=10
 
 say() { echo "vcan-env: $*" >&2; }
@@ -160,7 +164,7 @@ start_uml() {
 
 # Submits CMD to the UML job server, streams its stdout/stderr here, returns its exit code.
 run_in_uml() {
-  local t=$1 run pg id j r rc=0 ofd efd deadline k=0
+  local t=$1 run pg id j r rc=0 ofd efd deadline k=0 beat
   shift
   run=$(cat "$STATE/rundir") pg=$(cat "$STATE/pgid")
   uml_alive "$pg" "$run" || {
@@ -192,16 +196,25 @@ run_in_uml() {
     # timer and sleep until some other interrupt came (a job's end noticed 90 s late). SIGIO
     # is UML's "check your file descriptors" interrupt: harmless when nothing is pending.
     ((k % 10 == 9)) && kill -IO "$pg" 2>/dev/null
-    if ((++k % 20 == 0)) && ! uml_alive "$pg" "$run"; then
-      say "User-Mode Linux died while running '$*'"
-      console_tail "$run"
-      rc=125; break
+    if ((++k % 20 == 0)); then
+      if ! uml_alive "$pg" "$run"; then
+        say "User-Mode Linux died while running '$*'"
+        console_tail "$run"
+        rc=125; break
+      fi
+      beat=$(stat -c %Y "$run/heartbeat" 2>/dev/null || echo "$EPOCHSECONDS")
+      if ((EPOCHSECONDS - beat > STALL_TIMEOUT)); then
+        say "the job server inside User-Mode Linux stopped (no heartbeat for $((EPOCHSECONDS - beat)) s, VCAN_ENV_STALL_TIMEOUT $STALL_TIMEOUT s) while running '$*'"
+        console_tail "$run"
+        touch "$run/jobs/$id.cancel"
+        rc=125; break
+      fi
     fi
     if (($(now_ms) > deadline)); then
-      say "no answer from the User-Mode Linux job server for '$*' within $((t + 30)) s"
+      say "no answer from the User-Mode Linux job server for '$*' within $((t + 30)) s (its own timeout of $t s did not fire either)"
       console_tail "$run"
       touch "$run/jobs/$id.cancel"
-      rc=124; break
+      rc=125; break
     fi
     sleep 0.05
   done
@@ -211,11 +224,12 @@ run_in_uml() {
   return "$rc"
 }
 
+# stop_uml [--kill]: --kill skips asking it to halt (a wedged kernel would not).
 stop_uml() {
   local run pg
   run=$(cat "$STATE/rundir" 2>/dev/null) pg=$(cat "$STATE/pgid" 2>/dev/null)
   if [ -n "$run" ] && [ -n "$pg" ]; then
-    if uml_alive "$pg" "$run"; then
+    if [ "${1:-}" != --kill ] && uml_alive "$pg" "$run"; then
       touch "$run/jobs/halt.ctl"
       for _ in $(seq $((HALT_TIMEOUT * 10))); do
         uml_alive "$pg" "$run" || break
@@ -292,10 +306,25 @@ cmd_run() {
   mode=$(cat "$STATE/mode")
   if [ "$mode" = host ]; then
     run_on_host "$t" "$@"; rc=$?
-  else
-    run_in_uml "$t" "$@"; rc=$?
+    return "$rc"
   fi
-  return "$rc"
+  run_in_uml "$t" "$@"; rc=$?
+  [ "$rc" = 125 ] || return "$rc"
+  # The environment failed, not CMD (it died, or its job server stopped answering): the next
+  # command must not inherit a wedged kernel, so boot a fresh one either way, and give CMD
+  # VCAN_ENV_RETRIES more attempts there. Every retry is said on stderr.
+  for ((n = 1; n <= RETRIES; n++)); do
+    say "restarting User-Mode Linux after the failure above (the environment's, not the command's)"
+    stop_uml --kill >/dev/null 2>&1
+    (start_uml) || return 125
+    say "retry $n of $RETRIES: '$*' in the fresh User-Mode Linux"
+    run_in_uml "$t" "$@"; rc=$?
+    [ "$rc" = 125 ] || return "$rc"
+  done
+  say "restarting User-Mode Linux for the next command"
+  stop_uml --kill >/dev/null 2>&1
+  (start_uml) || true
+  return 125
 }
 
 cmd_status() {
@@ -322,5 +351,5 @@ case ${1:-} in
   run) shift; cmd_run "$@" ;;
   stop) shift; cmd_stop ;;
   status) shift; cmd_status ;;
-  *) sed -n '4,18p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2 ;;
+  *) sed -n '4,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2 ;;
 esac
