@@ -99,15 +99,16 @@ cms_add_can_case(can_sec5 EXIT 0 RUN "--scenario paper-sec5 ${_uml_allowance}" C
 # The same under a flood of unrelated frames: same period, same motion.
 cms_add_can_case(can_noise EXIT 0 RUN "--scenario paper-sec5 --duration 8 ${_uml_allowance}" CYCLIC REPLAY paper-sec5 8 NOISE
                  SUMMARY "s['can']['unexpected_frames'] == 0")
-# Faults during motion: quick stop, node and cause named, exit 3.
+# Faults during motion: quick stop to all six, each holding its last target, node and cause
+# named, exit 3; the run log and summary complete up to the fault (--complete).
 cms_add_can_case(can_fault_heartbeat EXIT 3 SIM "--no-heartbeat 3@2" RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}"
-                 MSG "node 3: heartbeat lost")
+                 MSG "node 3: heartbeat lost" TRACE "--quick-stop" CASE_ARGS --complete --fault-at 2)
 cms_add_can_case(can_fault_emcy EXIT 3 SIM "--emcy 2@2" RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}"
-                 MSG "node 2: EMCY")
+                 MSG "node 2: EMCY" TRACE "--quick-stop" CASE_ARGS --complete --fault-at 2)
 cms_add_can_case(can_fault_tpdo_missing EXIT 3 SIM "--stop-tpdo 5@2" RUN "--scenario paper-sec5 --duration 6 ${_uml_strict}"
-                 MSG "node 5: TPDO1 missing in 3 consecutive cycles")
+                 MSG "node 5: TPDO1 missing in 3 consecutive cycles" TRACE "--quick-stop" CASE_ARGS --complete --fault-at 2)
 cms_add_can_case(can_fault_host_sim_killed EXIT 3 KILL_AT 3 RUN "--scenario paper-sec5 --duration 8 ${_uml_allowance}"
-                 MSG "TPDO1 missing in 10 consecutive cycles")
+                 MSG "TPDO1 missing in 10 consecutive cycles" TRACE "--quick-stop" CASE_ARGS --complete)
 # Start-up failures: exit 8, node and step named, nothing moved.
 cms_add_can_case(can_startup_no_boot EXIT 8 SIM "--no-boot 4" RUN "--scenario paper-sec5"
                  MSG "node 4" "nothing moved")
