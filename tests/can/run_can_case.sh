@@ -176,7 +176,9 @@ if [ -n "$sender_pid" ]; then
 fi
 
 for p in "${noise_pids[@]}"; do kill "$p" 2>/dev/null; done
-for _ in $(seq 60); do kill -0 "$sim_pid" 2>/dev/null || break; sleep 0.1; done
+# cms-host-sim exits 1 s after the last SYNC (--exit-after-idle 1); one that never saw a SYNC (a
+# failed start-up) is ended after 3 s, which its SIGTERM summary says.
+for _ in $(seq 30); do kill -0 "$sim_pid" 2>/dev/null || break; sleep 0.1; done
 kill "$sim_pid" 2>/dev/null
 wait "$sim_pid" 2>/dev/null
 # candump may be seconds behind on a loaded User-Mode Linux (it runs below both SCHED_FIFO
