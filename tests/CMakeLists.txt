@@ -6,6 +6,15 @@ include(doctest)
 add_library(cms_test_main STATIC support/doctest_main.cpp)
 target_link_libraries(cms_test_main PUBLIC doctest::doctest)
 
+# cms_core_source_paths(<var>): the core's sources as absolute paths, for a test that compiles
+# its own core copy with other definitions (EIGEN_RUNTIME_NO_MALLOC, CMS_CORE_WORK_COUNTERS).
+function(cms_core_source_paths var)
+  get_target_property(_dir cms_core SOURCE_DIR)
+  get_target_property(_srcs cms_core SOURCES)
+  list(TRANSFORM _srcs PREPEND "${_dir}/")
+  set(${var} ${_srcs} PARENT_SCOPE)
+endfunction()
+
 # cms_add_test(NAME <exe> LABEL <label> SOURCES <files...> [LIBS <libs...>] [HOST_ONLY]
 #              [RUNS <program target>])
 # HOST_ONLY: the test starts host processes (python3, a program) by a shell command, which

@@ -6,12 +6,12 @@
 // Exit 0: every check held; 1: a check failed (stderr says which); 2: bad usage.
 #include "alloc_counter.hpp"
 #include "soak_reference.hpp"
+#include "work_bounds.hpp"
 
 #include "rt/cycle_record.hpp"
 #include "rt/fake_clock.hpp"
 #include "rt/rt_loop.hpp"
 
-#include "cms/core/jacobi_svd.hpp"
 #include "cms/core/kinematics.hpp"
 #include "cms/core/robot_model.hpp"
 #include "cms/core/status.hpp"
@@ -34,17 +34,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-
-#ifndef CMS_CORE_WORK_COUNTERS
-#error "cms_soak needs the core compiled with CMS_CORE_WORK_COUNTERS (tests/soak/tests.cmake)"
-#endif
-
-namespace cms::core {
-WorkCounters& work_counters() noexcept {
-  static WorkCounters counters{};
-  return counters;
-}
-}  // namespace cms::core
 
 namespace {
 
@@ -179,10 +168,8 @@ struct Checker {
   }
 };
 
-// ---- bounded work per cycle, by the core's counters (as tests/timing/test_bounded_work.cpp) -------
-constexpr std::uint64_t pairs_per_sweep(int M) { return static_cast<std::uint64_t>(M * (M - 1) / 2); }
-constexpr std::uint64_t kMaxTaskPriority = 1 + kJoints;  // the first eq. (5) solution and one per lock pass
-constexpr std::uint64_t kMaxPairs = 12 * 15 + kMaxTaskPriority * (5 * 1 + 9 * 6);
+// ---- bounded work per cycle, by the core's counters (work_bounds.hpp, as tests/timing) --------------
+using cms::test::kMaxPairs;
 
 struct WorkStats {
   std::uint64_t failures = 0;
@@ -193,30 +180,17 @@ struct WorkStats {
   std::uint64_t total_pairs = 0;
 };
 
-//! One loop cycle's counters: exactly one IK cycle, every SVD its fixed sweeps, every bound held.
-void check_work(const cms::core::WorkCounters& w, std::uint64_t cycle, WorkStats& s) noexcept {
-  using cms::core::jacobi_sweeps;
-  std::uint64_t pairs = 0;
-  bool ok = w.ik_cycles == 1;
-  for (const int M : {2, 4, 6}) {
-    const auto iM = static_cast<std::size_t>(M);
-    const std::uint64_t ran = w.svd_calls[iM] - w.svd_early_returns[iM];
-    ok = ok && w.svd_sweeps[iM] == ran * static_cast<std::uint64_t>(jacobi_sweeps(M));
-    ok = ok && w.svd_pairs[iM] == w.svd_sweeps[iM] * pairs_per_sweep(M);
-    pairs += w.svd_pairs[iM];
-  }
-  ok = ok && w.ik_lock_loop <= static_cast<std::uint64_t>(kJoints);
-  ok = ok && w.task_priority_calls <= kMaxTaskPriority;
-  ok = ok && w.scale_calls <= 1 + static_cast<std::uint64_t>(kJoints);
-  ok = ok && w.closest_pieces <= (2 * kJoints + 1) * w.scale_calls;
-  ok = ok && pairs <= kMaxPairs;
-  const std::uint64_t svd_calls = w.svd_calls[2] + w.svd_calls[4] + w.svd_calls[6];
-  ok = ok && w.svd_sort_shifts <= 15 * svd_calls && w.svd_completions <= 6 * svd_calls;
-  if (!ok && s.failures++ == 0) s.first_failure_cycle = cycle;
+//! One loop cycle's counters: exactly one IK cycle, every bound of any cycle held. Returns its
+//! SVD column pairs.
+std::uint64_t check_work(const cms::core::WorkCounters& w, std::uint64_t cycle, WorkStats& s) noexcept {
+  const cms::test::CycleWork work = cms::test::cycle_work_within_bounds(w);
+  const std::uint64_t pairs = work.pairs;
+  if (!work.ok && s.failures++ == 0) s.first_failure_cycle = cycle;
   s.max_pairs = std::max(s.max_pairs, pairs);
   s.max_lock_loop = std::max(s.max_lock_loop, w.ik_lock_loop);
   s.max_task_priority = std::max(s.max_task_priority, w.task_priority_calls);
   s.total_pairs += pairs;
+  return pairs;
 }
 
 // ---- wall-clock compute time per block (reported, never asserted) --------------------------------
@@ -323,9 +297,7 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       more = loop.step();
       const auto t1 = std::chrono::steady_clock::now();
-      check_work(core::work_counters(), executed, work);
-      block_pairs += core::work_counters().svd_pairs[2] + core::work_counters().svd_pairs[4] +
-                     core::work_counters().svd_pairs[6];
+      block_pairs += check_work(core::work_counters(), executed, work);
       samples[n_samples++] = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
       ++executed;
 

@@ -3,11 +3,9 @@
 # under ASan on the loaded 2-core machine) and soak_full (label soak).
 # Its own core copy with CMS_CORE_WORK_COUNTERS (per-cycle work bounds), as tests/timing does; the core's
 # objects are linked directly, so they take precedence over the libcms_core.a behind cms_app.
-get_target_property(_cms_soak_core_dir cms_core SOURCE_DIR)
-get_target_property(_cms_soak_core_srcs cms_core SOURCES)
-list(TRANSFORM _cms_soak_core_srcs PREPEND "${_cms_soak_core_dir}/")
+cms_core_source_paths(_cms_soak_core_srcs)
 add_executable(cms_soak ${CMAKE_CURRENT_LIST_DIR}/cms_soak.cpp ${CMAKE_CURRENT_LIST_DIR}/../support/alloc_counter.cpp
-               ${_cms_soak_core_srcs})
+               ${CMAKE_CURRENT_LIST_DIR}/../support/work_counters.cpp ${_cms_soak_core_srcs})
 target_include_directories(cms_soak PRIVATE ${CMAKE_CURRENT_LIST_DIR} ${CMAKE_CURRENT_LIST_DIR}/../support)
 target_link_libraries(cms_soak PRIVATE cms_app)
 target_compile_definitions(cms_soak PRIVATE CMS_CORE_WORK_COUNTERS)

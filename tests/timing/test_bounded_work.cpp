@@ -1,6 +1,7 @@
 // Timing test (label timing): the IK cycle's work is bounded by counts, whatever the input:
 // fixed SVD sweep counts, at most 6 eq. (10) passes, and no other data-dependent loop beyond those bounds.
 #include "adversarial_cycles.hpp"
+#include "work_bounds.hpp"
 
 #include "cms/core/ik_step.hpp"
 #include "cms/core/jacobi_svd.hpp"
@@ -18,24 +19,13 @@
 #include <sstream>
 #include <string>
 
-#ifndef CMS_CORE_WORK_COUNTERS
-#error "this test needs the core compiled with CMS_CORE_WORK_COUNTERS (tests/timing/tests.cmake)"
-#endif
-
-namespace cms::core {
-WorkCounters& work_counters() noexcept {
-  static WorkCounters counters{};
-  return counters;
-}
-}  // namespace cms::core
-
 using namespace cms::core;
+using cms::test::kMaxPairs;
+using cms::test::pairs_per_sweep;
 
 namespace {
 
 void reset() { work_counters() = WorkCounters{}; }
-
-constexpr std::uint64_t pairs_per_sweep(int M) { return static_cast<std::uint64_t>(M * (M - 1) / 2); }
 
 // Splitmix-based matrices: Gaussian-like entries, with zero columns, clusters, scale extremes.
 struct MatrixRng {
@@ -153,12 +143,7 @@ TEST_CASE("SVD sweep counts are the fixed 5 / 9 / 12 and every call runs all of 
 }
 
 TEST_CASE("ik_step: bounded work on adversarial cycles, by counts") {
-  // Upper bound of SVD column pairs in one cycle: the 6x6 of sigma_T, and one 2x6 + 4x6 pair of
-  // SVDs per eq. (5) solution, of which there are at most 1 + kJoints (the first and one per
-  // lock pass). Everything else in the cycle is fixed-count loops over the 6 joints.
-  const std::uint64_t kMaxTaskPriority = 1 + kJoints;
-  const std::uint64_t kMaxPairs = 12 * 15 + kMaxTaskPriority * (5 * 1 + 9 * 6);
-
+  // The bounds of any cycle (work_bounds.hpp), and what this cycle's own path says exactly.
   const ControllerConfig base = paper_default();
   cms::test::AdversarialGenerator gen(0x7117'0001ULL);
   constexpr int kCycles = 50000;
@@ -182,17 +167,11 @@ TEST_CASE("ik_step: bounded work on adversarial cycles, by counts") {
     ++per_kind[static_cast<std::size_t>(c.kind)];
 
     const bool meas_ok = (out.diag.status & kMeasRejected) == 0U;
-    std::uint64_t pairs = 0;
-    bool ok = w.ik_cycles == 1;
-    for (const int M : {2, 4, 6}) {
-      const std::uint64_t ran = w.svd_calls[M] - w.svd_early_returns[M];
-      ok = ok && w.svd_sweeps[M] == ran * static_cast<std::uint64_t>(jacobi_sweeps(M));
-      ok = ok && w.svd_pairs[M] == w.svd_sweeps[M] * pairs_per_sweep(M);
-      pairs += w.svd_pairs[M];
-    }
+    const cms::test::CycleWork work = cms::test::cycle_work_within_bounds(w);
+    const std::uint64_t pairs = work.pairs;
+    bool ok = work.ok;
     const auto passes = static_cast<std::uint64_t>(out.diag.lock_passes);
     ok = ok && out.diag.lock_passes >= 0 && out.diag.lock_passes <= kJoints;  // at most 6 eq. (10) passes
-    ok = ok && w.ik_lock_loop <= static_cast<std::uint64_t>(kJoints);
     if (meas_ok) {
       // One eq. (5) solution, then one per lock pass; each is one 2x6 and one 4x6 SVD.
       ok = ok && w.task_priority_calls == 1 + passes;
@@ -208,12 +187,6 @@ TEST_CASE("ik_step: bounded work on adversarial cycles, by counts") {
       ++rejected_meas;
       ok = ok && w.task_priority_calls == 0 && w.svd_calls[6] == 0 && w.ik_lock_loop == 0;
     }
-    ok = ok && w.task_priority_calls <= kMaxTaskPriority;
-    ok = ok && w.scale_calls <= 1 + static_cast<std::uint64_t>(kJoints);
-    ok = ok && w.closest_pieces <= (2 * kJoints + 1) * w.scale_calls;  // at most 12 breakpoints + 0
-    ok = ok && pairs <= kMaxPairs;
-    const std::uint64_t svd_calls = w.svd_calls[2] + w.svd_calls[4] + w.svd_calls[6];
-    ok = ok && w.svd_sort_shifts <= 15 * svd_calls && w.svd_completions <= 6 * svd_calls;
     if (!ok && ++failures <= 5) {
       CAPTURE(k);
       const std::string kind = cms::test::cycle_kind_name(c.kind);

@@ -1,8 +1,6 @@
 # No-heap proof, property tests of the IK cycle and of the stop law (label: unit).
 # test_no_heap compiles its own core copy so Eigen's malloc guard is live inside it; test_no_heap_lib uses the real lib.
-get_target_property(_cms_core_dir cms_core SOURCE_DIR)
-get_target_property(_cms_core_srcs cms_core SOURCES)
-list(TRANSFORM _cms_core_srcs PREPEND "${_cms_core_dir}/")
+cms_core_source_paths(_cms_core_srcs)
 
 # The core's objects are linked directly, so they take precedence over the
 # libcms_core.a that cms_add_test also links (its members are never pulled).
