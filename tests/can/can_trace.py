@@ -335,13 +335,20 @@ def target_counts(cd, q):
             for n in NODES}
 
 
-def check_partial_log(frames, base, cfg, log_path, problems, report):
+def read_run_log(log_path, problems):
+    """The run log's rows as dicts, or None (and a problem) if it cannot be read."""
     import csv
     try:
         with open(log_path, newline="") as f:
-            rows = list(csv.DictReader(f))
+            return list(csv.DictReader(f))
     except OSError as e:
         problems.append(f"run log {log_path}: {e}")
+        return None
+
+
+def check_partial_log(frames, base, cfg, log_path, problems, report):
+    rows = read_run_log(log_path, problems)
+    if rows is None:
         return
     cd = cfg["can_drive"]
     last = last_logged_targets(rows)
@@ -359,7 +366,6 @@ def check_partial_log(frames, base, cfg, log_path, problems, report):
 
 
 def check_run_log(frames, base, cfg, log_path, summary_path, fault_at, fault_text, problems, report):
-    import csv
     try:
         with open(summary_path) as f:
             s = json.load(f)
@@ -369,11 +375,8 @@ def check_run_log(frames, base, cfg, log_path, summary_path, fault_at, fault_tex
     drive, loop = s.get("drive", {}), s.get("loop", {})
     if fault_text is not None and fault_text not in drive.get("fault_reason", ""):
         problems.append(f"summary drive.fault_reason {drive.get('fault_reason')!r} does not name {fault_text!r}")
-    try:
-        with open(log_path, newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        problems.append(f"run log {log_path}: {e}")
+    rows = read_run_log(log_path, problems)
+    if rows is None:
         return
     if loop.get("log_records_dropped", 0) != 0:
         problems.append(f"summary: {loop['log_records_dropped']} log records dropped")

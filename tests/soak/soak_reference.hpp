@@ -6,6 +6,7 @@
 
 #include "cms/core/kinematics.hpp"
 #include "cms/core/robot_model.hpp"
+#include "splitmix64.hpp"
 
 #include <array>
 #include <cmath>
@@ -32,7 +33,7 @@ class SoakReference final : public app::CycleReference {
       : m_(cfg.robot),
         Ts_(cfg.ik.Ts_s),
         q0_(q_neutral),
-        s_(seed ^ 0x50a4'50a4'50a4'50a4ULL),
+        rng_(seed ^ 0x50a4'50a4'50a4'50a4ULL),
         cur_(core::task_value(cfg.robot, q_neutral)),
         home_(cur_) {}
 
@@ -72,17 +73,6 @@ class SoakReference final : public app::CycleReference {
     double phase = 0.0;
   };
 
-  // SplitMix64: the same sequence on every platform and standard library.
-  std::uint64_t bits() noexcept {
-    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31U);
-  }
-  double u01() noexcept { return static_cast<double>(bits() >> 11U) * 0x1.0p-53; }
-  double uniform(double a, double b) noexcept { return a + (b - a) * u01(); }
-  double sym(double a) noexcept { return uniform(-a, a); }
-  bool chance(double p) noexcept { return u01() < p; }
 
   //! r(q) of a q drawn about the neutral pose, `spread` of each half-range either side, clamped to the
   //! limits: a pose the robot can reach. Spread 1 reaches other IK branches (elbow, wrist flipped),
@@ -91,7 +81,7 @@ class SoakReference final : public app::CycleReference {
     core::Vec6 q;
     for (int i = 0; i < core::kJoints; ++i) {
       const double half = 0.5 * (m_.q_max_rad(i) - m_.q_min_rad(i));
-      q(i) = std::fmin(std::fmax(q0_(i) + spread * sym(half), m_.q_min_rad(i)), m_.q_max_rad(i));
+      q(i) = std::fmin(std::fmax(q0_(i) + spread * rng_.sym(half), m_.q_min_rad(i)), m_.q_max_rad(i));
     }
     return core::task_value(m_, q);
   }
@@ -103,56 +93,56 @@ class SoakReference final : public app::CycleReference {
     if (!std::isfinite(start.sum())) start = home_;
     core::Vec6 target = home_;
     bool gentle = false;
-    const double kind = u01();
+    const double kind = rng_.u01();
     // The robot is slow next to a stream (joint 4 brakes from full speed for 2.3 s): easy segments last
     // long enough for the arm to arrive and follow; hard ones are short, so it is always catching up.
     if (kind < 0.5) {
       // Easy: a slow move about the last target drawn near the neutral pose.
-      for (int i = 0; i < core::kJoints; ++i) target(i) = home_(i) + sym(i == 0 || i == 2 ? 0.1 : 0.05);
+      for (int i = 0; i < core::kJoints; ++i) target(i) = home_(i) + rng_.sym(i == 0 || i == 2 ? 0.1 : 0.05);
       gentle = true;
-      t_end_ = t_s + uniform(4.0, 12.0);
+      t_end_ = t_s + rng_.uniform(4.0, 12.0);
       ++stats_.easy_segments;
     } else if (kind < 0.75) {
       target = reachable_pose(0.3);  // a cueing-sized excursion
       home_ = target;
-      t_end_ = t_s + uniform(2.0, 8.0);
+      t_end_ = t_s + rng_.uniform(2.0, 8.0);
       ++stats_.feasible_segments;
     } else if (kind < 0.9) {
       // Far across the workspace (past what one branch of continuous CLIK reaches inside the limits), and
       // near its edge either side.
       target = reachable_pose(0.7);
-      for (int i = 0; i < core::kJoints; ++i) target(i) += sym(i == 0 || i == 2 ? 0.3 : 0.2);
-      t_end_ = t_s + uniform(1.0, 6.0);
+      for (int i = 0; i < core::kJoints; ++i) target(i) += rng_.sym(i == 0 || i == 2 ? 0.3 : 0.2);
+      t_end_ = t_s + rng_.uniform(1.0, 6.0);
     } else {
       // Far out: metres beyond the reach, and tilted well past what the cabin can take. Angle offsets
       // stay within ~70 deg: larger ones wind the wrist (joints 4 and 6) onto its +-180 deg limits, from
       // where the IK, which only ever moves locally, can reach no neutral pose again (checked: the rest
       // of such a run is spent with both locked), so the soak would see one pose for hours.
       target = reachable_pose(0.3);
-      target(0) += uniform(-1.5, 4.0);
-      target(1) += sym(1.5);
-      target(2) += sym(4.0);
-      for (int i = 3; i < core::kJoints; ++i) target(i) += sym(1.2);
-      t_end_ = t_s + uniform(1.0, 4.0);
+      target(0) += rng_.uniform(-1.5, 4.0);
+      target(1) += rng_.sym(1.5);
+      target(2) += rng_.sym(4.0);
+      for (int i = 3; i < core::kJoints; ++i) target(i) += rng_.sym(1.2);
+      t_end_ = t_s + rng_.uniform(1.0, 4.0);
       ++stats_.infeasible_segments;
     }
-    if (!gentle && chance(0.15)) {
+    if (!gentle && rng_.chance(0.15)) {
       // A jump: the stream moves the cabin up to 1 m / 0.5 rad in one sample.
-      for (int i = 0; i < core::kJoints; ++i) start(i) += sym(i == 0 || i == 2 ? 1.0 : 0.5);
+      for (int i = 0; i < core::kJoints; ++i) start(i) += rng_.sym(i == 0 || i == 2 ? 1.0 : 0.5);
       ++stats_.jumps;
     }
-    const double shape = u01();
+    const double shape = rng_.u01();
     ramp_s_ = 0.0;
     for (Axis& a : axis_) a = Axis{};
     if (gentle) {
       // A ramp over most of the segment, and now and then a small slow sway on top.
-      ramp_s_ = uniform(0.5, 1.0) * (t_end_ - t0_);
+      ramp_s_ = rng_.uniform(0.5, 1.0) * (t_end_ - t0_);
       if (shape < 0.5) {
         for (int i = 0; i < core::kJoints; ++i) {
           Axis& a = axis_[static_cast<std::size_t>(i)];
-          a.amp = u01() * 0.03;
-          a.omega = 2.0 * core::kPi * uniform(0.05, 0.3);
-          a.phase = uniform(0.0, 2.0 * core::kPi);
+          a.amp = rng_.u01() * 0.03;
+          a.omega = 2.0 * core::kPi * rng_.uniform(0.05, 0.3);
+          a.phase = rng_.uniform(0.0, 2.0 * core::kPi);
         }
       }
     } else if (shape < 0.1) {
@@ -163,13 +153,13 @@ class SoakReference final : public app::CycleReference {
       ++stats_.jumps;
     } else {
       // A ramp (aggressive: from 0.2 s), and on most segments a sine on top (up to 1.5 Hz).
-      ramp_s_ = uniform(0.2, t_end_ - t0_);
+      ramp_s_ = rng_.uniform(0.2, t_end_ - t0_);
       if (shape >= 0.5) {
         for (int i = 0; i < core::kJoints; ++i) {
           Axis& a = axis_[static_cast<std::size_t>(i)];
-          a.amp = u01() * (i == 0 || i == 2 ? 0.5 : 0.4);
-          a.omega = 2.0 * core::kPi * uniform(0.05, 1.5);
-          a.phase = uniform(0.0, 2.0 * core::kPi);
+          a.amp = rng_.u01() * (i == 0 || i == 2 ? 0.5 : 0.4);
+          a.omega = 2.0 * core::kPi * rng_.uniform(0.05, 1.5);
+          a.phase = rng_.uniform(0.0, 2.0 * core::kPi);
         }
       }
     }
@@ -179,19 +169,19 @@ class SoakReference final : public app::CycleReference {
     }
     // Dropouts: a stretch without valid samples, or one NaN sample.
     invalid_from_ = invalid_to_ = -1.0;
-    if (chance(0.05)) {
-      invalid_from_ = uniform(t0_, t_end_);
-      invalid_to_ = invalid_from_ + uniform(0.05, 1.0);
+    if (rng_.chance(0.05)) {
+      invalid_from_ = rng_.uniform(t0_, t_end_);
+      invalid_to_ = invalid_from_ + rng_.uniform(0.05, 1.0);
     }
     nan_cycle_ = std::numeric_limits<std::uint64_t>::max();
     // Cycle k runs at k Ts (the fake clock never overruns), so this cycle lies inside the segment.
-    if (chance(0.02)) nan_cycle_ = static_cast<std::uint64_t>(std::llround(uniform(t0_, t_end_) / Ts_));
+    if (rng_.chance(0.02)) nan_cycle_ = static_cast<std::uint64_t>(std::llround(rng_.uniform(t0_, t_end_) / Ts_));
   }
 
   const core::RobotModel& m_;
   double Ts_;
   core::Vec6 q0_;
-  std::uint64_t s_;
+  SplitMix64 rng_;
   core::Vec6 cur_;
   core::Vec6 home_;  //!< the last target drawn inside the workspace
   std::array<Axis, core::kJoints> axis_{};

@@ -5,6 +5,7 @@
 #include "cms/core/ik_step.hpp"
 #include "cms/core/kinematics.hpp"
 #include "cms/core/robot_model.hpp"
+#include "splitmix64.hpp"
 
 #include <Eigen/LU>
 
@@ -55,7 +56,7 @@ struct AdversarialCycle {
 //! the same cycles on x86-64, aarch64 and armhf.
 class AdversarialGenerator {
  public:
-  explicit AdversarialGenerator(std::uint64_t seed) noexcept : s_(seed) {}
+  explicit AdversarialGenerator(std::uint64_t seed) noexcept : rng_(seed) {}
 
   AdversarialCycle next(const core::ControllerConfig& cfg) noexcept {
     const auto kind = static_cast<CycleKind>(below(static_cast<int>(CycleKind::kCount)));
@@ -66,8 +67,8 @@ class AdversarialGenerator {
     const core::RobotModel& m = cfg.robot;
     AdversarialCycle c;
     c.kind = kind;
-    c.policy = chance(0.25) ? core::ScalingPolicy::ClosestPoint : core::ScalingPolicy::IncrementScaling;
-    c.compensate = !chance(0.1);
+    c.policy = rng_.chance(0.25) ? core::ScalingPolicy::ClosestPoint : core::ScalingPolicy::IncrementScaling;
+    c.compensate = !rng_.chance(0.1);
     core::Vec6 q = random_q(m);
     switch (kind) {
       case CycleKind::RandomFullRange:
@@ -80,7 +81,7 @@ class AdversarialGenerator {
         break;
       }
       case CycleKind::RadialSingular:
-        q(1) = uniform(core::deg2rad(-128.0), core::deg2rad(-95.0));
+        q(1) = rng_.uniform(core::deg2rad(-128.0), core::deg2rad(-95.0));
         head_over_base(cfg, q);
         for (int i = 0; i < core::kJoints; ++i) q(i) += small_delta();
         clamp_inside(m, q);
@@ -103,13 +104,13 @@ class AdversarialGenerator {
     // Previous command: anywhere in B1, often on its border.
     for (int i = 0; i < core::kJoints; ++i) {
       const double lim = m.qd_max_rad_s(i);
-      c.in.u_prev_rad_s(i) = chance(0.3) ? (chance(0.5) ? lim : -lim) : uniform(-lim, lim);
+      c.in.u_prev_rad_s(i) = rng_.chance(0.3) ? (rng_.chance(0.5) ? lim : -lim) : rng_.uniform(-lim, lim);
     }
     // Reference: near r(q), moving.
     const core::Vec6 r = core::task_value(m, q);
     for (int i = 0; i < core::kTask; ++i) {
-      c.in.r_d(i) = r(i) + uniform(-0.2, 0.2);
-      c.in.rd_dot(i) = uniform(-1.0, 1.0);
+      c.in.r_d(i) = r(i) + rng_.uniform(-0.2, 0.2);
+      c.in.rd_dot(i) = rng_.uniform(-1.0, 1.0);
     }
 
     if (kind == CycleKind::AllLocked || kind == CycleKind::SomeLocked) {
@@ -119,28 +120,28 @@ class AdversarialGenerator {
         if (((subset >> i) & 1) == 0) continue;
         // Graded distances (1e-6 .. 0.1 rad) so that the joints reach their caps at different
         // passes of the lock loop; the command heads into the limit at up to qd_max.
-        const double e = std::pow(10.0, uniform(-6.0, -1.0));
-        const bool up = chance(0.5);
+        const double e = std::pow(10.0, rng_.uniform(-6.0, -1.0));
+        const bool up = rng_.chance(0.5);
         q(i) = up ? m.q_max_rad(i) - e : m.q_min_rad(i) + e;
         beyond(i) = q(i) + (up ? 0.5 : -0.5);
-        c.in.u_prev_rad_s(i) = (up ? 1.0 : -1.0) * uniform(0.0, 1.0) * m.qd_max_rad_s(i);
+        c.in.u_prev_rad_s(i) = (up ? 1.0 : -1.0) * rng_.uniform(0.0, 1.0) * m.qd_max_rad_s(i);
       }
       c.in.r_d = core::task_value(m, beyond);
       c.in.rd_dot.setZero();
     }
     if (kind == CycleKind::MaxScaling) {
-      const double far = chance(0.5) ? 1e300 : 1e3;
+      const double far = rng_.chance(0.5) ? 1e300 : 1e3;
       for (int i = 0; i < core::kTask; ++i) {
-        c.in.r_d(i) = r(i) + (chance(0.5) ? far : -far);
-        c.in.rd_dot(i) = chance(0.5) ? far : -far;
+        c.in.r_d(i) = r(i) + (rng_.chance(0.5) ? far : -far);
+        c.in.rd_dot(i) = rng_.chance(0.5) ? far : -far;
         // Previous command at full speed against the demanded direction: maximum increment.
         c.in.u_prev_rad_s(i) = (c.in.r_d(i) > r(i) ? -1.0 : 1.0) * m.qd_max_rad_s(i);
       }
     }
     c.in.q_meas_rad = q;
-    c.in.has_reference = !chance(0.02);
-    c.in.has_commanded = chance(0.3);
-    c.in.q_cmd_rad = q + 0.01 * core::Vec6::Constant(uniform(-1.0, 1.0));
+    c.in.has_reference = !rng_.chance(0.02);
+    c.in.has_commanded = rng_.chance(0.3);
+    c.in.q_cmd_rad = q + 0.01 * core::Vec6::Constant(rng_.uniform(-1.0, 1.0));
 
     if (kind == CycleKind::NonFinite) {
       constexpr std::array<double, 3> kBad = {std::numeric_limits<double>::quiet_NaN(),
@@ -156,35 +157,26 @@ class AdversarialGenerator {
     }
 
     // State: a previous valid reference and measurement, or none (the first cycle).
-    c.state.have_reference = chance(0.9);
+    c.state.have_reference = rng_.chance(0.9);
     c.state.r_d_held = r;
-    c.state.have_q = chance(0.9);
+    c.state.have_q = rng_.chance(0.9);
     c.state.q_est_rad = q;
     return c;
   }
 
  private:
-  std::uint64_t next_u64() noexcept {  // SplitMix64
-    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31U);
-  }
-  double u01() noexcept { return static_cast<double>(next_u64() >> 11U) * 0x1.0p-53; }
-  double uniform(double a, double b) noexcept { return a + (b - a) * u01(); }
-  int below(int n) noexcept { return static_cast<int>(next_u64() % static_cast<std::uint64_t>(n)); }
-  bool chance(double p) noexcept { return u01() < p; }
+  int below(int n) noexcept { return static_cast<int>(rng_.next() % static_cast<std::uint64_t>(n)); }
 
   //! 0 exactly, or +-1e-12 .. 1e-3.
   double small_delta() noexcept {
-    if (chance(0.3)) return 0.0;
-    const double d = std::pow(10.0, uniform(-12.0, -3.0));
-    return chance(0.5) ? d : -d;
+    if (rng_.chance(0.3)) return 0.0;
+    const double d = std::pow(10.0, rng_.uniform(-12.0, -3.0));
+    return rng_.chance(0.5) ? d : -d;
   }
 
   core::Vec6 random_q(const core::RobotModel& m) noexcept {
     core::Vec6 q;
-    for (int i = 0; i < core::kJoints; ++i) q(i) = uniform(m.q_min_rad(i), m.q_max_rad(i));
+    for (int i = 0; i < core::kJoints; ++i) q(i) = rng_.uniform(m.q_min_rad(i), m.q_max_rad(i));
     return q;
   }
 
@@ -205,7 +197,7 @@ class AdversarialGenerator {
     clamp_inside(cfg.robot, q);
   }
 
-  std::uint64_t s_;
+  SplitMix64 rng_;
 };
 
 }  // namespace cms::test
