@@ -15,6 +15,16 @@ function(cms_core_source_paths var)
   set(${var} ${_srcs} PARENT_SCOPE)
 endfunction()
 
+# The core with CMS_CORE_WORK_COUNTERS (the shipped core has none) and the counters' one instance,
+# for the two programs that count a cycle's work: test_bounded_work and cms_soak. An object
+# library: its objects are linked directly, so they take precedence over the libcms_core.a that
+# cms_add_test and cms_app also link (its members are never pulled).
+cms_core_source_paths(_cms_counted_core_srcs)
+add_library(cms_core_counted OBJECT ${_cms_counted_core_srcs} support/work_counters.cpp)
+target_link_libraries(cms_core_counted PUBLIC cms::core)
+target_compile_definitions(cms_core_counted PUBLIC CMS_CORE_WORK_COUNTERS)
+cms_set_warnings(cms_core_counted)
+
 # cms_add_test(NAME <exe> LABEL <label> SOURCES <files...> [LIBS <libs...>] [HOST_ONLY]
 #              [RUNS <program target>])
 # HOST_ONLY: the test starts host processes (python3, a program) by a shell command, which

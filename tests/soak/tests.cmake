@@ -1,14 +1,10 @@
 # The soak (tests/soak/cms_soak.cpp): the real loop on SimDrive and FakeClock over random references.
 # soak_short (label integration, every run incl. asan: 1e5 cycles = 20 min simulated, ~35 s
 # under ASan on the loaded 2-core machine) and soak_full (label soak).
-# Its own core copy with CMS_CORE_WORK_COUNTERS (per-cycle work bounds), as tests/timing does; the core's
-# objects are linked directly, so they take precedence over the libcms_core.a behind cms_app.
-cms_core_source_paths(_cms_soak_core_srcs)
-add_executable(cms_soak ${CMAKE_CURRENT_LIST_DIR}/cms_soak.cpp ${CMAKE_CURRENT_LIST_DIR}/../support/alloc_counter.cpp
-               ${CMAKE_CURRENT_LIST_DIR}/../support/work_counters.cpp ${_cms_soak_core_srcs})
+# The core copy that counts (cms_core_counted: per-cycle work bounds), as tests/timing uses.
+add_executable(cms_soak ${CMAKE_CURRENT_LIST_DIR}/cms_soak.cpp ${CMAKE_CURRENT_LIST_DIR}/../support/alloc_counter.cpp)
 target_include_directories(cms_soak PRIVATE ${CMAKE_CURRENT_LIST_DIR} ${CMAKE_CURRENT_LIST_DIR}/../support)
-target_link_libraries(cms_soak PRIVATE cms_app)
-target_compile_definitions(cms_soak PRIVATE CMS_CORE_WORK_COUNTERS)
+target_link_libraries(cms_soak PRIVATE cms_core_counted cms_app)
 cms_set_warnings(cms_soak)
 
 if(CMAKE_CROSSCOMPILING)

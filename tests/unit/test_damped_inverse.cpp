@@ -5,8 +5,8 @@
 #include "cms/core/kinematics.hpp"
 #include "cms/core/robot_model.hpp"
 
-#include <Eigen/QR>
-#include <Eigen/SVD>
+#include "eigen_oracle.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -15,7 +15,6 @@
 #include <cstdint>
 #include <limits>
 #include <ostream>
-#include <random>
 
 using namespace cms::core;
 
@@ -52,61 +51,11 @@ double gain_lipschitz(const Damping& d) {
 // The SVD's own acceptance bound (test_jacobi_svd.cpp): |s - s_eigen| <= 1e-14 ||J||_2.
 constexpr double kSigmaAbs = 1e-14;
 
-struct Rng {
-  explicit Rng(std::uint64_t seed) : eng(seed) {}
-  double normal() { return gauss(eng); }
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(eng); }
-  int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(eng); }
-  std::mt19937_64 eng;
-  std::normal_distribution<double> gauss{0.0, 1.0};
-};
-
-std::uint64_t case_seed(int family, int M, int index) noexcept {
-  std::uint64_t x = (static_cast<std::uint64_t>(family) << 40U) ^ (static_cast<std::uint64_t>(M) << 32U) ^
-                    static_cast<std::uint64_t>(index);
-  x += 0x9E3779B97F4A7C15ULL;  // splitmix64: neighbouring indices give unrelated streams
-  x = (x ^ (x >> 30U)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27U)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31U);
-}
-
-template <int R, int C>
-Eigen::Matrix<double, R, C> gaussian(Rng& rng) {
-  Eigen::Matrix<double, R, C> X;
-  for (int c = 0; c < C; ++c) {
-    for (int r = 0; r < R; ++r) X(r, c) = rng.normal();
-  }
-  return X;
-}
-
-template <int K>
-Eigen::Matrix<double, K, K> random_orthogonal(Rng& rng) {
-  const Eigen::HouseholderQR<Eigen::Matrix<double, K, K>> qr(gaussian<K, K>(rng));
-  return qr.householderQ();
-}
-
-template <int M>
-Mat<M> with_singular_values(Rng& rng, const Eigen::Matrix<double, M, 1>& sigma) {
-  const Eigen::Matrix<double, M, M> Q1 = random_orthogonal<M>(rng);
-  const Eigen::Matrix<double, N, M> Q2 = random_orthogonal<N>(rng).template leftCols<M>();
-  return Q1 * sigma.asDiagonal() * Q2.transpose();
-}
-
-template <int M>
-struct Printed {
-  const Mat<M>& A;
-};
-template <int M>
-std::ostream& operator<<(std::ostream& os, const Printed<M>& p) {
-  const auto old_precision = os.precision(17);  // round-trips a double
-  for (int r = 0; r < M; ++r) {
-    os << (r == 0 ? "\n[[" : " [");
-    for (int c = 0; c < N; ++c) os << p.A(r, c) << (c + 1 < N ? ", " : "]");
-    os << (r + 1 < M ? ",\n" : "]");
-  }
-  os.precision(old_precision);
-  return os;
-}
+using cms::test::case_seed;
+using cms::test::gaussian;
+using cms::test::Printed;
+using cms::test::with_singular_values;
+using Rng = cms::test::GaussRng;
 
 // eq. (7), written out again here so that the oracle does not share code with the core.
 double lambda_sq_eq7(double sigma, double eps, double lambda_max) {
@@ -121,11 +70,11 @@ double gain_eq6(double sigma, double eps, double lambda_max) {
 // eq. (6) from Eigen's SVD: sum_i g(sigma_i) v_i u_i^T.
 template <int M>
 Pinv<M> reference_pinv(const Mat<M>& J, double eps, double lambda_max) {
-  const Eigen::JacobiSVD<Mat<M>> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const cms::test::EigenSvd<M> svd = cms::test::eigen_svd<M>(J);
   Pinv<M> P = Pinv<M>::Zero();
   for (int i = 0; i < M; ++i) {
-    const double g = gain_eq6(svd.singularValues()(i), eps, lambda_max);
-    P += g * svd.matrixV().col(i) * svd.matrixU().col(i).transpose();
+    const double g = gain_eq6(svd.sigma(i), eps, lambda_max);
+    P += g * svd.V.col(i) * svd.U.col(i).transpose();
   }
   return P;
 }
@@ -230,7 +179,7 @@ void compare_with_reference(int count) {
       const Pinv<M> P = damped_pinv(J, dm.eps, dm.lambda_max);
       const Pinv<M> R = reference_pinv<M>(J, dm.eps, dm.lambda_max);
       // With U and V: GCC 12 for armhf sees the values-only path as maybe-uninitialized (inside Eigen).
-      const double normJ = Eigen::JacobiSVD<Mat<M>>(J, Eigen::ComputeFullU | Eigen::ComputeFullV).singularValues()(0);
+      const double normJ = cms::test::eigen_singular_values<M>(J)(0);
       const double err = (P - R).norm();
       const double tol = kRel * R.norm() + (paper ? 0.0 : gain_lipschitz(dm) * kSigmaAbs * normJ);
       const double ratio = tol > 0.0 ? err / tol : (err == 0.0 ? 0.0 : 2.0);
@@ -273,9 +222,7 @@ void compare_with_moore_penrose(int count) {
     // eps when the constructed one sits on it (to 1e-16 relative).
     for (int i = 0; i < M; ++i) s(i) = (i == M - 1 && index % 2 == 0) ? eps * (1.0 + 1e-9) : rng.uniform(eps * 1.001, 3.0);
     const Mat<M> J = with_singular_values<M>(rng, s);
-    const Eigen::MatrixXd Jd = J;
-    const Eigen::MatrixXd Rd = Jd.completeOrthogonalDecomposition().pseudoInverse();
-    const Pinv<M> R = Rd;
+    const Pinv<M> R = cms::test::moore_penrose<M>(J);
     for (const double lambda_max : {0.0, cfg.ik.lambda_max, 1.0}) {
       const Pinv<M> P = damped_pinv(J, eps, lambda_max);
       const double ratio = (P - R).norm() / (kRel * R.norm());
@@ -318,8 +265,7 @@ TEST_CASE("damped_pinv is the Moore-Penrose inverse when sigma_min >= eps, whate
   const Mat6 J = task_kinematics(cfg.robot, cfg.ik, paper_q0()).J;
   Mat<2> JA;
   JA << J.row(3), J.row(4);
-  const Eigen::MatrixXd JAd = JA;
-  const Pinv<2> R = Eigen::MatrixXd(JAd.completeOrthogonalDecomposition().pseudoInverse());
+  const Pinv<2> R = cms::test::moore_penrose<2>(JA);
   const Pinv<2> P = damped_pinv(JA, cfg.ik.epsilon, cfg.ik.lambda_max);
   CHECK((P - R).norm() <= kRel * R.norm());
   CHECK((JA * P - Eigen::Matrix2d::Identity()).norm() <= 1e-14);

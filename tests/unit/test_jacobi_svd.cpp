@@ -6,8 +6,9 @@
 #include "cms/core/kinematics.hpp"
 #include "cms/core/robot_model.hpp"
 
-#include <Eigen/QR>
-#include <Eigen/SVD>
+#include "eigen_oracle.hpp"
+
+#include <Eigen/Cholesky>
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -18,7 +19,6 @@
 #include <iomanip>
 #include <limits>
 #include <ostream>
-#include <random>
 #include <sstream>
 #include <string>
 
@@ -38,53 +38,13 @@ constexpr double kOrthTol = 1e-12;   // ||U^T U - I||_F, ||V^T V - I||_F
 
 // ---------------------------------------------------------------------------------------------
 // Reproducible randomness: every matrix has its own seed, derived from (family, M, index), so a
-// failure report (seed or family/M/index) regenerates exactly that matrix.
+// failure report (seed or family/M/index) regenerates exactly that matrix (case_seed).
 
-std::uint64_t splitmix64(std::uint64_t x) noexcept {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30U)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27U)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31U);
-}
-
-std::uint64_t case_seed(int family, int M, int index) noexcept {
-  return splitmix64((static_cast<std::uint64_t>(family) << 40U) ^ (static_cast<std::uint64_t>(M) << 32U) ^
-                    static_cast<std::uint64_t>(index));
-}
-
-struct Rng {
-  explicit Rng(std::uint64_t seed) : eng(seed) {}
-  double normal() { return gauss(eng); }
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(eng); }
-  int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(eng); }
-  std::mt19937_64 eng;
-  std::normal_distribution<double> gauss{0.0, 1.0};
-};
-
-template <int R, int C>
-Eigen::Matrix<double, R, C> gaussian(Rng& rng) {
-  Eigen::Matrix<double, R, C> X;
-  for (int c = 0; c < C; ++c) {
-    for (int r = 0; r < R; ++r) X(r, c) = rng.normal();
-  }
-  return X;
-}
-
-// Q factor of a Gaussian matrix: a random orthogonal matrix (Haar up to column signs, which
-// do not matter here).
-template <int K>
-Eigen::Matrix<double, K, K> random_orthogonal(Rng& rng) {
-  const Eigen::HouseholderQR<Eigen::Matrix<double, K, K>> qr(gaussian<K, K>(rng));
-  return qr.householderQ();
-}
-
-// A = Q1 diag(sigma) Q2^T with prescribed singular values (up to the rounding of the products).
-template <int M>
-Mat<M> with_singular_values(Rng& rng, const Eigen::Matrix<double, M, 1>& sigma) {
-  const Eigen::Matrix<double, M, M> Q1 = random_orthogonal<M>(rng);
-  const Eigen::Matrix<double, N, M> Q2 = random_orthogonal<N>(rng).template leftCols<M>();
-  return Q1 * sigma.asDiagonal() * Q2.transpose();
-}
+using cms::test::case_seed;
+using cms::test::gaussian;
+using cms::test::Printed;
+using cms::test::with_singular_values;
+using Rng = cms::test::GaussRng;
 
 template <int M>
 Mat<M> lock_columns(Mat<M> A, unsigned locked) {
@@ -94,22 +54,6 @@ Mat<M> lock_columns(Mat<M> A, unsigned locked) {
   return A;
 }
 
-// Full-precision print of the offending matrix for a failure report.
-template <int M>
-struct Printed {
-  const Mat<M>& A;
-};
-template <int M>
-std::ostream& operator<<(std::ostream& os, const Printed<M>& p) {
-  const auto old_precision = os.precision(17);  // round-trips a double
-  for (int r = 0; r < M; ++r) {
-    os << (r == 0 ? "\n[[" : " [");
-    for (int c = 0; c < N; ++c) os << p.A(r, c) << (c + 1 < N ? ", " : "]");
-    os << (r + 1 < M ? ",\n" : "]");
-  }
-  os.precision(old_precision);
-  return os;
-}
 
 // ---------------------------------------------------------------------------------------------
 // The robot's own matrices: J at configurations in the joint limits and near its singularities,
@@ -378,8 +322,7 @@ Verdict compare_with_eigen(const Mat<M>& A) {
   Verdict v;
   const Svd<M, N> s = jacobi_svd(A);
   v.sweeps = s.sweeps_to_converge;
-  const Eigen::JacobiSVD<Mat<M>> ref(A);  // singular values only
-  const Eigen::Matrix<double, M, 1> se = ref.singularValues();
+  const Eigen::Matrix<double, M, 1> se = cms::test::eigen_singular_values<M>(A);
   const double nA = se(0);
 
   v.shape = s.status == SvdStatus::Ok && s.sigma.allFinite() && s.U.allFinite() && s.V.allFinite();
@@ -587,7 +530,7 @@ TEST_CASE("robot families: the constructed singular configurations are singular"
       Rng rng(case_seed(200, static_cast<int>(kind), index));
       const Vec6 q = robot_configuration(rb, kind, rng, index);
       const TaskKinematics tk = task_kinematics(rb.cfg.robot, rb.cfg.ik, q);
-      const Vec6 s = Eigen::JacobiSVD<Mat6>(tk.J).singularValues();
+      const Vec6 s = cms::test::eigen_singular_values<6>(tk.J);
       CAPTURE(index);
       CAPTURE(static_cast<int>(kind));
       CAPTURE(s.transpose());

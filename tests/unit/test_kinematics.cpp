@@ -7,8 +7,10 @@
 #include "cms/core/robot_model.hpp"
 #include "cms/core/task_priority.hpp"
 
+#include "eigen_oracle.hpp"
+
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -17,7 +19,6 @@
 #include <cstdint>
 #include <iomanip>
 #include <ostream>
-#include <random>
 
 using namespace cms::core;
 
@@ -35,13 +36,7 @@ constexpr double kFdTol = 1e-6;
 constexpr double kMinRadius = 0.2;    // m: below this alpha's derivatives blow up as 1/R^k
 constexpr double kMinCosPitch = 0.2;  // below this roll/yaw rates blow up as 1/cos^k
 
-struct Rng {
-  explicit Rng(std::uint64_t seed) : eng(seed) {}
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(eng); }
-  double normal() { return gauss(eng); }
-  std::mt19937_64 eng;
-  std::normal_distribution<double> gauss{0.0, 1.0};
-};
+using Rng = cms::test::GaussRng;
 
 struct PrintedQ {
   const Vec6& q;
@@ -179,16 +174,16 @@ TEST_CASE("singular values at q0: sigma(J_A) and sigma(J_B (I - J_A° J_A)) at t
   JB << J.row(0), J.row(1), J.row(2), J.row(5);
 
   // Eigen only, so that a fault in the core's SVD or damped inverse cannot hide here.
-  const Eigen::JacobiSVD<TaskJac<2>> svdA(JA, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const cms::test::EigenSvd<2> svdA = cms::test::eigen_svd<2>(JA);
   Eigen::Matrix<double, N, 2> JAp = Eigen::Matrix<double, N, 2>::Zero();
   for (int i = 0; i < 2; ++i) {
-    const double s = svdA.singularValues()(i);
+    const double s = svdA.sigma(i);
     const double l2 = s >= eps ? 0.0 : (1.0 - (s / eps) * (s / eps)) * lambda_max * lambda_max;
-    JAp += s / (s * s + l2) * svdA.matrixV().col(i) * svdA.matrixU().col(i).transpose();
+    JAp += s / (s * s + l2) * svdA.V.col(i) * svdA.U.col(i).transpose();
   }
   const TaskJac<4> C = JB * (Mat6::Identity() - JAp * JA);
-  const Eigen::Vector2d sA = svdA.singularValues();
-  const Eigen::Vector4d sC = Eigen::JacobiSVD<TaskJac<4>>(C).singularValues();
+  const Eigen::Vector2d sA = svdA.sigma;
+  const Eigen::Vector4d sC = cms::test::eigen_singular_values<4>(C);
   CAPTURE(sA.transpose());
   CAPTURE(sC.transpose());
   MESSAGE("sigma(J_A(q0)) = " << std::setprecision(8) << sA.transpose() << "; sigma(J_B (I - J_A° J_A)) = "
