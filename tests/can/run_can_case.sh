@@ -27,7 +27,10 @@
 # only then (a Python start-up inside UML takes seconds of the one CPU and would otherwise fall
 # into the controller's cycles).
 set -uo pipefail
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+# The script's directory without $(dirname ...): a fork costs ~0.1 s inside UML.
+here=${BASH_SOURCE[0]}
+if [[ "$here" == */* ]]; then here=${here%/*}; else here=.; fi
+[[ "$here" == /* ]] || here="$PWD/$here"
 iface=vcan0
 out="" cms_ik="" host_sim="" expect_exit="" sim_args="" run_args="" trace_args="" compare="" compare_until=""
 kill_at="" noise=0 replay="" replay_args="" sender="" signal_at="" signal_name=""
@@ -88,26 +91,36 @@ if [ -n "$vcan_env" ] && [ "$phase" = all ]; then
 fi
 
 # --- run phase (where vcan0 is) -----------------------------------------------------------
+# Inside User-Mode Linux every fork and exec costs about 0.1 s of its one CPU: this phase runs
+# external commands only where it must (bash loops, not seq; $EPOCHREALTIME, not date; nap, not
+# sleep), and what can be done on the host (config dump, printing the outputs) is done there.
 if [ "$phase" != check ]; then
-rm -rf "$out" && mkdir -p "$out"
-"$cms_ik" config --dump > "$out/config.json"
+shopt -s nullglob dotglob
+old_files=("$out"/*)
+shopt -u nullglob dotglob
+if [ ! -d "$out" ] || [ "${#old_files[@]}" -gt 0 ]; then
+  rm -rf "$out" && mkdir -p "$out"
+fi
 # During the run every file lives in memory: inside User-Mode Linux a write to the host's file
 # system (hostfs) holds up the whole single-CPU kernel, the 12 ms loop included, for as long as
 # the host's disk takes. The results are copied to $out afterwards.
 work=$(mktemp -d /dev/shm/can-case.XXXXXX 2>/dev/null || mktemp -d)
-trap 'rm -rf "$work"' EXIT
+trap 'rm -rf "$work" "$work.nap"' EXIT
+# A sleep without fork: a read with a timeout on a FIFO nobody writes.
+mkfifo "$work.nap" && exec {nap_fd}<>"$work.nap"
+nap() { read -r -t "$1" -u "$nap_fd" _ || :; }
 # A receive buffer of 8 MiB and drop monitoring: a trace with gaps must say so (DROPCOUNT lines,
 # which can_trace.py refuses), not look like frames the controller never sent.
 candump -L -d -r 8388608 "$iface" > "$work/trace.log" 2> "$work/candump.err" &
 dump_pid=$!
 # shellcheck disable=SC2086
-"$host_sim" --iface "$iface" --ready-file "$work/host-sim.ready" --exit-after-idle 1 --log "$work/host-sim.csv" \
+"$host_sim" --iface "$iface" --ready-file "$work/host-sim.ready" --exit-after-idle 0.5 --log "$work/host-sim.csv" \
   $sim_args > "$work/host-sim.out" 2>&1 &
 sim_pid=$!
-for _ in $(seq 100); do
+for ((i = 0; i < 100; i++)); do
   [ -e "$work/host-sim.ready" ] && break
   kill -0 "$sim_pid" 2>/dev/null || break
-  sleep 0.05
+  nap 0.05
 done
 [ -e "$work/host-sim.ready" ] || bad "cms-host-sim did not get ready: $(cat "$work/host-sim.out")"
 
@@ -137,15 +150,15 @@ if [ -n "$sender" ]; then
   bash -c "${cmd//@READY@/$work/sender.ready}" > "$work/sender.out" 2>&1 &
   sender_pid=$!
   if [[ "$sender" == *@READY@* ]]; then
-    for _ in $(seq 1200); do  # at most 60 s
+    for ((i = 0; i < 1200; i++)); do  # at most 60 s
       [ -e "$work/sender.ready" ] && break
       kill -0 "$sender_pid" 2>/dev/null || break
-      sleep 0.05
+      nap 0.05
     done
     [ -e "$work/sender.ready" ] || bad "the sender did not get ready: $(cat "$work/sender.out")"
   fi
 fi
-start=$(date +%s%N)
+start=${EPOCHREALTIME//[!0-9]/}  # microseconds
 # In the background, so that a signal can reach it; its stdin stays /dev/null (vcan-env's).
 # shellcheck disable=SC2086
 "$cms_ik" run --drive can --iface "$iface" --log "$work/run.csv" --summary "$work/summary.json" $run_args \
@@ -166,8 +179,8 @@ if [ -n "$signal_at" ]; then
 fi
 wait "$run_pid"
 rc=$?
-end=$(date +%s%N)
-note "cms-ik run exited $rc after $(( (end - start) / 1000000 )) ms"
+end=${EPOCHREALTIME//[!0-9]/}
+note "cms-ik run exited $rc after $(( (end - start) / 1000 )) ms"
 [ -n "$signal_pid" ] && { kill "$signal_pid" 2>/dev/null; wait "$signal_pid" 2>/dev/null; }
 for p in "${inject_pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
 if [ -n "$sender_pid" ]; then
@@ -176,41 +189,52 @@ if [ -n "$sender_pid" ]; then
 fi
 
 for p in "${noise_pids[@]}"; do kill "$p" 2>/dev/null; done
-# cms-host-sim exits 1 s after the last SYNC (--exit-after-idle 1); one that never saw a SYNC (a
-# failed start-up) is ended after 3 s, which its SIGTERM summary says.
-for _ in $(seq 30); do kill -0 "$sim_pid" 2>/dev/null || break; sleep 0.1; done
+# cms-host-sim exits 0.5 s after the last SYNC (--exit-after-idle 0.5: its SYNC watchdog, 10
+# periods, has long fired by then); one that never saw a SYNC (a failed start-up) is ended after
+# 3 s, which its SIGTERM summary says.
+for ((i = 0; i < 60; i++)); do kill -0 "$sim_pid" 2>/dev/null || break; nap 0.05; done
 kill "$sim_pid" 2>/dev/null
 wait "$sim_pid" 2>/dev/null
 # candump may be seconds behind on a loaded User-Mode Linux (it runs below both SCHED_FIFO
-# programs): it is stopped once its output has not grown for 0.5 s (at most 10 s), not after a
-# fixed pause that could cut off the end of the run (the stop sequence) from the trace.
-sleep 0.2
-last_size=-1
-for _ in $(seq 20); do
-  size=$(stat -c %s "$work/trace.log" 2>/dev/null || echo 0)
-  [ "$size" = "$last_size" ] && break
-  last_size=$size
-  sleep 0.5
+# programs): it is stopped once it has written nothing for 0.3 s (at most 10 s; every frame is a
+# write, candump flushes each line), not after a fixed pause that could cut off the end of the
+# run (the stop sequence) from the trace. Its write count comes from /proc, without a fork (a
+# $(...) would be one).
+dump_written() {  # sets $written: bytes candump has written so far
+  local key value
+  written=gone
+  [ -r "/proc/$dump_pid/io" ] || return 0
+  while read -r key value; do
+    [ "$key" = wchar: ] && { written=$value; return 0; }
+  done < "/proc/$dump_pid/io"
+}
+dump_written
+last_written=$written quiet=0
+for ((i = 0; i < 100 && quiet < 3; i++)); do
+  nap 0.1
+  dump_written
+  if [ "$written" = "$last_written" ]; then quiet=$((quiet + 1)); else quiet=0; fi
+  last_written=$written
 done
 kill "$dump_pid" 2>/dev/null
 wait "$dump_pid" 2>/dev/null
 wait 2>/dev/null
 cp -r "$work"/. "$out"/
-
-echo "--- cms-ik run stderr"; cat "$out/run.err"
-echo "--- cms-ik run stdout (summary)"; cat "$out/run.out"
-echo "--- cms-host-sim"; cat "$out/host-sim.out"
-[ -f "$out/kill.out" ] && cat "$out/kill.out"
-[ -f "$out/signal.out" ] && cat "$out/signal.out"
-[ -f "$out/cansend.out" ] && cat "$out/cansend.out"
-[ -f "$out/sender.out" ] && { echo "--- sender"; cat "$out/sender.out"; }
-echo "---"
 echo "$rc" > "$out/run.rc"
 [ "$phase" = run ] && exit "$fail"
 fi
 
 # --- check phase (on the artifacts in $out) ----------------------------------------------------
 read -r rc < "$out/run.rc" || { echo "FAIL: no $out/run.rc (the run phase did not finish)"; exit 1; }
+echo "--- cms-ik run stderr"; cat "$out/run.err"
+echo "--- cms-ik run stdout (summary)"; cat "$out/run.out"
+echo "--- cms-host-sim"; cat "$out/host-sim.out"
+for f in kill signal cansend; do [ -f "$out/$f.out" ] && cat "$out/$f.out"; done
+[ -f "$out/sender.out" ] && { echo "--- sender"; cat "$out/sender.out"; }
+echo "---"
+# The limits of the trace checks (--limits DIR/config.json): the configuration cms-ik runs with
+# by default, dumped here rather than in the run phase (a process start less inside UML).
+"$cms_ik" config --dump > "$out/config.json" || bad "cms-ik config --dump failed"
 
 [ "$rc" = "$expect_exit" ] || bad "cms-ik run exit code $rc, expected $expect_exit"
 for m in "${msgs[@]}"; do
