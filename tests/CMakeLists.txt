@@ -6,21 +6,11 @@ include(doctest)
 add_library(cms_test_main STATIC support/doctest_main.cpp)
 target_link_libraries(cms_test_main PUBLIC doctest::doctest)
 
-# cms_core_source_paths(<var>): the core's sources as absolute paths, for a test that compiles
-# its own core copy with other definitions (EIGEN_RUNTIME_NO_MALLOC, CMS_CORE_WORK_COUNTERS).
-function(cms_core_source_paths var)
-  get_target_property(_dir cms_core SOURCE_DIR)
-  get_target_property(_srcs cms_core SOURCES)
-  list(TRANSFORM _srcs PREPEND "${_dir}/")
-  set(${var} ${_srcs} PARENT_SCOPE)
-endfunction()
-
 # The core with CMS_CORE_WORK_COUNTERS (the shipped core has none) and the counters' one instance,
 # for the two programs that count a cycle's work: test_bounded_work and cms_soak. An object
 # library: its objects are linked directly, so they take precedence over the libcms_core.a that
 # cms_add_test and cms_app also link (its members are never pulled).
-cms_core_source_paths(_cms_counted_core_srcs)
-add_library(cms_core_counted OBJECT ${_cms_counted_core_srcs} support/work_counters.cpp)
+add_library(cms_core_counted OBJECT ${CMS_CORE_SOURCES} support/work_counters.cpp)
 target_link_libraries(cms_core_counted PUBLIC cms::core)
 target_compile_definitions(cms_core_counted PUBLIC CMS_CORE_WORK_COUNTERS)
 cms_set_warnings(cms_core_counted)

@@ -40,7 +40,6 @@ static_assert(sizeof(StreamSettings) == 152, "StreamSettings changed: update vis
 static_assert(sizeof(AppConfig) == 1056, "AppConfig changed: update visit_config() and identical()");
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kTwoPi = 2.0 * core::kPi;
 //! Largest file accepted: a complete dump is about 2 kB; anything this big is not a config.
 constexpr std::size_t kMaxFileBytes = 1U << 20U;
 //! The unit-length check of a joint axis.
@@ -96,7 +95,7 @@ struct Real {
 constexpr Real kAnyFinite{-kInf, kInf, true, true};
 constexpr Real kPositive{0.0, kInf, true, true};
 constexpr Real kNonNegative{0.0, kInf, false, true};
-constexpr Real kJointRange{-kTwoPi, kTwoPi, false, false, "in [-2pi, 2pi] rad = [-6.283185307179586, 6.283185307179586]"};
+constexpr Real kJointRange{-core::kTwoPi, core::kTwoPi, false, false, "in [-2pi, 2pi] rad = [-6.283185307179586, 6.283185307179586]"};
 // 1 ms is below what a PC loop and the drive bus can keep; 100 ms is too slow
 // for motion simulation (and the paper's CLIK tuning assumes a fast loop).
 constexpr Real kTs{0.001, 0.1, false, false};
@@ -172,10 +171,6 @@ const std::vector<std::string> kPrimary{"roll", "pitch"};
 const std::vector<std::string> kSecondary{"R", "alpha", "z", "yaw"};
 
 json builtin_split() { return json{{"primary", kPrimary}, {"secondary", kSecondary}}; }
-
-const char* scaling_name(core::ScalingPolicy p) {
-  return p == core::ScalingPolicy::ClosestPoint ? "closest" : "increment";
-}
 
 // ---------------------------------------------------------------- the one list of keys
 
@@ -579,7 +574,7 @@ class Dumper {
     entry(key, std::to_string(x));
   }
   void boolean(const char* key, const bool& x) { entry(key, x ? "true" : "false"); }
-  void scaling(const char* key, const core::ScalingPolicy& x) { entry(key, json(scaling_name(x)).dump()); }
+  void scaling(const char* key, const core::ScalingPolicy& x) { entry(key, json(core::scaling_policy_name(x)).dump()); }
   void address(const char* key, const std::array<char, 64>& x, bool /*allow_empty*/) {
     const std::size_t n = static_cast<std::size_t>(std::find(x.begin(), x.end(), '\0') - x.begin());
     // dump() escapes; a non-UTF-8 byte (never valid here) must not throw.

@@ -17,13 +17,8 @@
 namespace cms::app {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-const char* scaling_name(core::ScalingPolicy p) {
-  return p == core::ScalingPolicy::ClosestPoint ? "closest" : "increment";
-}
-
-std::string json_number(double x) { return std::isfinite(x) ? format_double(x) : std::string("null"); }
+//! A JSON number, or null for what JSON has no number for (NaN, +-inf).
+std::string json_number_or_null(double x) { return std::isfinite(x) ? format_double(x) : std::string("null"); }
 
 std::string json_string(const std::string& s) {
   std::string out = "\"";
@@ -49,7 +44,7 @@ std::string json_string(const std::string& s) {
 
 std::string json_vec(const core::Vec6& v) {
   std::string out = "[";
-  for (int i = 0; i < core::kJoints; ++i) out += cat(i > 0 ? ", " : "", json_number(v(i)));
+  for (int i = 0; i < core::kJoints; ++i) out += cat(i > 0 ? ", " : "", json_number_or_null(v(i)));
   return cat(out, "]");
 }
 
@@ -65,9 +60,9 @@ double percentile(const std::vector<double>& sorted, double p) {
 
 SummaryAccumulator::SummaryAccumulator(const core::RobotModel& robot, double Ts_s, std::size_t expected_cycles)
     : robot_(robot), Ts_s_(Ts_s) {
-  fig_.min_sigma_P = kInf;
-  fig_.min_sigma_S = kInf;
-  fig_.min_sigma_T = kInf;
+  fig_.min_sigma_P = std::numeric_limits<double>::infinity();
+  fig_.min_sigma_S = std::numeric_limits<double>::infinity();
+  fig_.min_sigma_T = std::numeric_limits<double>::infinity();
   compute_us_.reserve(expected_cycles);
 }
 
@@ -152,31 +147,31 @@ std::string summary_json(const RunSummary& s) {
   field("tool", json_string(in.tool));
   field("scenario", in.scenario.empty() ? "null" : json_string(in.scenario));
   field("compensation", in.compensation ? "true" : "false");
-  field("scaling", json_string(scaling_name(in.scaling)));
-  field("Ts_s", json_number(in.Ts_s));
+  field("scaling", json_string(core::scaling_policy_name(in.scaling)));
+  field("Ts_s", json_number_or_null(in.Ts_s));
   field("start_q_rad", json_vec(in.q_start_rad));
   field("log_file", json_string(in.log_file));
   field("cycles", count(f.cycles));
-  field("duration_s", json_number(f.duration_s));
+  field("duration_s", json_number_or_null(f.duration_s));
   field("exit_reason", json_string(f.exit_reason));
   field("constraint_violations",
         cat("{\"position\": ", count(f.violations.position), ", \"velocity\": ", count(f.violations.velocity),
             ", \"acceleration\": ", count(f.violations.acceleration), "}"));
-  field("max_primary_error_rad", json_number(f.max_primary_error_rad));
-  field("min_sigma_P", json_number(f.min_sigma_P));
-  field("min_sigma_S", json_number(f.min_sigma_S));
-  field("min_sigma_T", json_number(f.min_sigma_T));
+  field("max_primary_error_rad", json_number_or_null(f.max_primary_error_rad));
+  field("min_sigma_P", json_number_or_null(f.min_sigma_P));
+  field("min_sigma_S", json_number_or_null(f.min_sigma_S));
+  field("min_sigma_T", json_number_or_null(f.min_sigma_T));
   std::string locks = "[";
   for (std::size_t i = 0; i < f.lock_events.size(); ++i) {
     const LockEvent& e = f.lock_events[i];
     locks += (i > 0 ? ",\n    " : "\n    ");
-    locks += cat("{\"joint\": ", std::to_string(e.joint), ", \"onset_s\": ", json_number(e.onset_s),
-                 ", \"release_s\": ", e.release_s ? json_number(*e.release_s) : std::string("null"), "}");
+    locks += cat("{\"joint\": ", std::to_string(e.joint), ", \"onset_s\": ", json_number_or_null(e.onset_s),
+                 ", \"release_s\": ", e.release_s ? json_number_or_null(*e.release_s) : std::string("null"), "}");
   }
   locks += f.lock_events.empty() ? "]" : "\n  ]";
   field("lock_events", locks);
-  field("compute_us", cat("{\"median\": ", json_number(f.compute.median_us), ", \"p99\": ",
-                          json_number(f.compute.p99_us), ", \"max\": ", json_number(f.compute.max_us), "}"));
+  field("compute_us", cat("{\"median\": ", json_number_or_null(f.compute.median_us), ", \"p99\": ",
+                          json_number_or_null(f.compute.p99_us), ", \"max\": ", json_number_or_null(f.compute.max_us), "}"));
   std::string ref = "{\"kind\": ";
   ref += in.scenario.empty() ? cat(json_string("csv"), ", \"file\": ", json_string(in.reference_file))
                              : cat(json_string("scenario"), ", \"name\": ", json_string(in.scenario));
@@ -217,7 +212,7 @@ void print_summary(const RunSummary& s, std::FILE* out) {
   const std::string source = in.scenario.empty() ? cat("reference ", in.reference_file) : cat("scenario ", in.scenario);
   std::fprintf(out, "%s: %s, %llu cycles of %.0f ms (%.3f s), compensation %s, scaling %s: %s\n",
                in.tool.c_str(), source.c_str(), static_cast<unsigned long long>(f.cycles), in.Ts_s * 1e3, f.duration_s,
-               in.compensation ? "on" : "off", scaling_name(in.scaling), f.exit_reason.c_str());
+               in.compensation ? "on" : "off", core::scaling_policy_name(in.scaling), f.exit_reason.c_str());
   std::fprintf(out, "  constraint violations: position %llu, velocity %llu, acceleration %llu\n",
                static_cast<unsigned long long>(f.violations.position),
                static_cast<unsigned long long>(f.violations.velocity),

@@ -11,7 +11,6 @@ namespace cms::app {
 namespace {
 
 using core::Vec6;
-constexpr double kTwoPi = 2.0 * core::kPi;
 
 // Task axes, in the order of r = [R, alpha, z, roll, pitch, yaw].
 enum Axis : int { kR = 0, kAlpha = 1, kZ = 2, kRoll = 3, kPitch = 4, kYaw = 5 };
@@ -39,7 +38,7 @@ ScenarioGenerator sum_of_tones(std::vector<Tone> tones, double fade_s) {
     Vec6 x = Vec6::Zero();
     Vec6 xd = Vec6::Zero();
     for (const Tone& k : tones) {
-      const double w = kTwoPi * k.freq_hz;
+      const double w = core::kTwoPi * k.freq_hz;
       x(k.axis) += k.amplitude * std::sin(w * t + k.phase_rad);
       xd(k.axis) += k.amplitude * w * std::cos(w * t + k.phase_rad);
     }

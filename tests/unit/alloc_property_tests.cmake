@@ -1,12 +1,10 @@
 # No-heap proof, property tests of the IK cycle and of the stop law (label: unit).
 # test_no_heap compiles its own core copy so Eigen's malloc guard is live inside it; test_no_heap_lib uses the real lib.
-cms_core_source_paths(_cms_core_srcs)
-
 # The core's objects are linked directly, so they take precedence over the
 # libcms_core.a that cms_add_test also links (its members are never pulled).
 # -UNDEBUG keeps eigen_assert (and with it EIGEN_RUNTIME_NO_MALLOC) alive in Release.
 cms_add_test(NAME test_no_heap LABEL unit
-             SOURCES unit/test_no_heap.cpp support/alloc_counter.cpp ${_cms_core_srcs})
+             SOURCES unit/test_no_heap.cpp support/alloc_counter.cpp ${CMS_CORE_SOURCES})
 target_compile_definitions(test_no_heap PRIVATE EIGEN_RUNTIME_NO_MALLOC CMS_EIGEN_GUARD)
 target_compile_options(test_no_heap PRIVATE -UNDEBUG)
 

@@ -12,7 +12,7 @@ namespace cms::app {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kNsPerS = 1e9;
+constexpr double kNsPerSecond = 1e9;
 
 std::uint32_t low32(std::uint64_t v) noexcept { return static_cast<std::uint32_t>(v); }
 
@@ -42,7 +42,7 @@ const char* to_string(ExitReason r) noexcept {
 RtLoop::RtLoop(const LoopWiring& w) noexcept : w_(w) {
   const double Ts = w_.controller->ik.Ts_s;
   // Whole nanoseconds: deadline_k = deadline_0 + k period exactly, no drift.
-  period_ns_ = std::llround(Ts * kNsPerS);
+  period_ns_ = std::llround(Ts * kNsPerSecond);
   stop_cycle_limit_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(w_.settings.stop_timeout_s / Ts)));
   ik_stop_cycle_limit_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(kIkStopBudget_s / Ts)));
 }

@@ -20,7 +20,6 @@ constexpr int kSendAttempts = 3;
 //! Frames handled before the SYNC at most: a flood of frames the filters let
 //! through must not hold the cycle.
 constexpr int kMaxDrain = 1024;
-constexpr std::uint32_t kAllNodes = (1U << 6) - 1U;
 //! Relative slack on the step check, as SimDrive: Ts qd_max itself must pass.
 constexpr double kStepRelSlack = 1e-9;
 

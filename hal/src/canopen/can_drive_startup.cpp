@@ -11,8 +11,6 @@
 namespace cms::hal::canopen {
 namespace {
 
-constexpr std::uint32_t kAllNodes = (1U << 6) - 1U;
-
 //! Ts as 0x60C2's mantissa (u8) and decimal exponent (i8), the smallest exponent
 //! magnitude that represents it exactly: 0.012 s = 12 * 10^-3.
 bool interpolation_period(double Ts_s, std::uint8_t& mantissa, std::int8_t& exponent) noexcept {

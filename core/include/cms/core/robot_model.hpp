@@ -2,11 +2,11 @@
 // paper_default() holds the values of the paper and of shared/design/robot-model.md.
 #pragma once
 
+#include "cms/core/angles.hpp"
 #include "cms/core/types.hpp"
 
 namespace cms::core {
 
-inline constexpr double kPi = 3.14159265358979323846;
 constexpr double deg2rad(double deg) noexcept { return deg * kPi / 180.0; }
 constexpr double rad2deg(double rad) noexcept { return rad * 180.0 / kPi; }
 
@@ -28,6 +28,10 @@ enum class ScalingPolicy : std::uint8_t {
   IncrementScaling = 0,  //!< paper's choice: scale the increment u_{k+1} - u_k
   ClosestPoint = 1,      //!< paper's alternative: point of B3 closest to the line
 };
+//! The policy's name in the configuration file, the CLI and the summary.
+constexpr const char* scaling_policy_name(ScalingPolicy p) noexcept {
+  return p == ScalingPolicy::ClosestPoint ? "closest" : "increment";
+}
 
 //! Tuning of the IK cycle (paper Sec. IV and V).
 struct IkParams {

@@ -107,6 +107,8 @@ class CanDrive final : public Drive {
   CanMasterStats mstats_{};
 
   static constexpr std::size_t kNodes = 6;
+  //! Bit n-1 per node n: the set of every node, for the "heard from all" masks.
+  static constexpr std::uint32_t kAllNodes = (1U << kNodes) - 1U;
   enum class Phase : std::uint8_t { Off, Starting, Enabled, Disabled };
   //! Where a received frame is handled: the reactions differ (protocol, "Start-up"
   //! records what it sees, the cyclic phase turns EMCY/heartbeat/bus-off into faults).
