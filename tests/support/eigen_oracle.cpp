@@ -2,6 +2,7 @@
 // row counts M = 2, 4, 6 of the M x 6 task matrices.
 #include "eigen_oracle.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
@@ -33,8 +34,8 @@ EigenSvd<M> eigen_svd(const OracleMat<M>& A) {
 
 template <int M>
 Eigen::Matrix<double, kOracleCols, M> moore_penrose(const OracleMat<M>& A) {
-  const Eigen::MatrixXd Ad = A;
-  return Eigen::MatrixXd(Ad.completeOrthogonalDecomposition().pseudoInverse());
+  const Eigen::Matrix<double, M, M> G = A * A.transpose();
+  return A.transpose() * G.llt().solve(Eigen::Matrix<double, M, M>::Identity());
 }
 
 #define CMS_EIGEN_ORACLE_SIZE(M)                                                                    \

@@ -66,8 +66,8 @@ struct EigenSvd {
 template <int M>
 EigenSvd<M> eigen_svd(const OracleMat<M>& A);
 
-// The Moore-Penrose inverse of A (6 x M) from Eigen's complete orthogonal decomposition: an
-// oracle that shares no step with an SVD.
+// The Moore-Penrose inverse of a full-row-rank A: A^T (A A^T)^-1, by Cholesky, an oracle that
+// shares no step with an SVD. Its error grows with cond(A)^2: ~1e-14 relative for cond <= 15.
 template <int M>
 Eigen::Matrix<double, kOracleCols, M> moore_penrose(const OracleMat<M>& A);
 
