@@ -1,6 +1,7 @@
 // Timing test (label timing): the IK cycle's work is bounded by counts, whatever the input:
 // fixed SVD sweep counts, at most 6 eq. (10) passes, and no other data-dependent loop beyond those bounds.
 #include "adversarial_cycles.hpp"
+#include "splitmix64.hpp"
 #include "work_bounds.hpp"
 
 #include "cms/core/ik_step.hpp"
@@ -27,23 +28,14 @@ namespace {
 
 void reset() { work_counters() = WorkCounters{}; }
 
-// Splitmix-based matrices: Gaussian-like entries, with zero columns, clusters, scale extremes.
-struct MatrixRng {
-  std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31U);
-  }
-  double sym() { return static_cast<double>(next() >> 11U) * 0x1.0p-52 - 1.0; }
-};
+// Matrices of uniform entries in [-1, 1), with zero columns, clusters and scale extremes.
+using MatrixRng = cms::test::SplitMix64;
 
 template <int M>
 Eigen::Matrix<double, M, kJoints> adversarial_matrix(MatrixRng& rng, int index) {
   Eigen::Matrix<double, M, kJoints> A;
   for (int c = 0; c < kJoints; ++c) {
-    for (int r = 0; r < M; ++r) A(r, c) = rng.sym();
+    for (int r = 0; r < M; ++r) A(r, c) = rng.sym(1.0);
   }
   switch (index % 8) {
     case 0: break;
@@ -60,7 +52,7 @@ Eigen::Matrix<double, M, kJoints> adversarial_matrix(MatrixRng& rng, int index) 
 
 template <int M>
 void check_fixed_svd_work() {
-  MatrixRng rng{0xb0c0ULL + static_cast<std::uint64_t>(M)};
+  MatrixRng rng(0xb0c0ULL + static_cast<std::uint64_t>(M));
   int full = 0;
   int early = 0;
   for (int index = 0; index < 4000; ++index) {

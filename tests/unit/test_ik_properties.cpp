@@ -2,6 +2,8 @@
 // references from random starts, under the pure integrator model (1); plus bit-exact determinism.
 #include "cms/core/ik_step.hpp"
 
+#include "splitmix64.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -38,28 +40,15 @@ constexpr double kRelTol = 1e-12;
 bool within(double x, double bound, double scale) { return x <= bound + kRelTol * std::fmax(std::fabs(bound), scale); }
 
 // ---- deterministic generator (identical on every platform and library) -----
-class Rng {
+class Rng : public cms::test::SplitMix64 {
  public:
-  explicit Rng(std::uint64_t seed) : s_(seed) {}
-  std::uint64_t next() {  // SplitMix64
-    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
-  double u01() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  using SplitMix64::SplitMix64;
   double open01() { return (static_cast<double>(next() >> 12) + 0.5) * 0x1.0p-52; }  // (0, 1)
-  double uniform(double a, double b) { return a + (b - a) * u01(); }
-  double sym(double a) { return uniform(-a, a); }
   int below(int n) { return static_cast<int>(next() % static_cast<std::uint64_t>(n)); }
-  bool chance(double p) { return u01() < p; }
   double normal() {  // Box-Muller
     const double r = std::sqrt(-2.0 * std::log(open01()));
     return r * std::cos(2.0 * kPi * u01());
   }
-
- private:
-  std::uint64_t s_;
 };
 
 enum class RefKind : std::uint8_t { RandomWalk, Steps, Sinusoid, Ramp, Mixed };
