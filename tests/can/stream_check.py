@@ -13,7 +13,8 @@ Always:
     accelerate and decelerate within qdd_max; the last 5 "operation enabled" targets of every
     node are at rest; then every node gets controlword 0x0007 and 0x0006 and an NMT stop goes
     out; no quick stop (0x0002) anywhere.
-Options add the case's own checks (see --help).
+Options add the case's own checks (see --help); --no-trace leaves out the wire for a run on the
+simulated drive (tests/integration/run_udp_case.sh).
 """
 import argparse
 import csv
@@ -297,6 +298,8 @@ def main():
     ap.add_argument("--garbage-window", type=send_reference.two_floats, metavar="FROM,TO",
                     help="the sender's --garbage-window: compare the cycle compute time in and out of it")
     ap.add_argument("--compute-ratio", type=float, default=1.5)
+    ap.add_argument("--no-trace", action="store_true",
+                    help="the run had no bus (--drive sim): no trace.log, no wire checks")
     ap.add_argument("--stdout-has", metavar="TEXT", help="run.out (the printed summary) contains TEXT")
     ap.add_argument("--stderr-empty", action="store_true", help="cms-ik wrote nothing to stderr")
     ap.add_argument("--max-overrun-share", type=float, default=None,
@@ -309,7 +312,8 @@ def main():
         cfg = json.load(f)
     c = Checker()
     first = check_common(c, a, rows, s, cfg)
-    check_trace(c, can_trace.parse(os.path.join(a.out, "trace.log")), cfg)
+    if not a.no_trace:
+        check_trace(c, can_trace.parse(os.path.join(a.out, "trace.log")), cfg)
     if a.counters_match_sender:
         with open(os.path.join(a.out, "sender.json")) as f:
             check_counters(c, s, json.load(f))

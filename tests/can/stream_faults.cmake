@@ -59,12 +59,12 @@ cms_add_stream_case(can_stream_replay EXIT 4 RUN "${_udp_run}" MSG "cms-ik run: 
 # with 15 % of the periods skipped the local CLIK oscillates on the drives' 0.04 s delay (README,
 # known limitations) and was 68 mm off at 7 s, 8 mm at 8.6 s; how fast it converges is not this
 # case's question (a fault-matrix row: followed within the limits, no fault).
-set(_r0_short "1.2299960441884676,0,3.7299875527655852,0,-1.1102230246251565e-16,0")
+# The convergence itself (1 mm by 6 s) is asserted on the simulated drive: udp_stream_jump
+# (tests/integration/udp_tests.cmake, which sets _jump for both).
 cms_add_stream_case(can_stream_jump EXIT 0 RUN "${_udp_run} --duration 9"
-                    SENDER "${_sender} --speed 0 --r0 ${_r0_short} --jump-m 1.0 --jump-at 0.3 --duration 30"
+                    SENDER "${_sender} ${_jump} --duration 30"
                     SUMMARY "s['drive']['fault'] == 'none'"
-                    CHECK --reason completed --ramp --r0 ${_r0_short} --speed 0 --jump-m 1.0 --jump-at 0.3
-                          --converge-within 6.5 --converge-tol 0.1)
+                    CHECK --reason completed --ramp ${_jump} --converge-within 6.5 --converge-tol 0.1)
 
 # SIGTERM and SIGINT 1.5 s into the cycle, with the arm following the 0.25 m/s ramp: the IK's safe stop to rest
 # (on the wire within q̈_max, then the CiA 402 disable and NMT stop), log and summary complete and
