@@ -2,9 +2,10 @@
 # Runs every libFuzzer target of fuzz/ for a bounded time on a scratch copy of its seed
 # corpus (the repo is never written), and fails naming the target and the crash file.
 #
-#   tools/fuzz.sh [--seconds N] [--build DIR] [--jobs J] [--artifacts DIR] [TARGET...]
+#   tools/fuzz.sh [--seconds N] [--seconds-of TARGET=N]... [--build DIR] [--jobs J] [--artifacts DIR] [TARGET...]
 #
 #   --seconds N     fuzzing time per target (default 60)
+#   --seconds-of TARGET=N  that target's time instead (the slow ones: ik_step, can_drive)
 #   --build DIR     tree configured with -DCMS_BUILD_FUZZ=ON, targets built (default build/asan)
 #   --jobs J        targets run at the same time (default 1; the machine has 2 cores)
 #   --artifacts DIR where crash/leak/timeout inputs and the logs go (default DIR/fuzz-artifacts)
@@ -18,6 +19,7 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 SECS=60
 BUILD="$ROOT/build/asan"
 JOBS=1
+declare -A SECS_OF=()
 ART=""
 TARGETS=()
 ALL=(ref_datagram udp_reference reference_csv config can_frames can_drive ik_step)
@@ -25,15 +27,22 @@ ALL=(ref_datagram udp_reference reference_csv config can_frames can_drive ik_ste
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --seconds) SECS="$2"; shift 2 ;;
+    --seconds-of)
+      [[ "$2" =~ ^([a-z_]+)=([0-9]+)$ && "${BASH_REMATCH[2]}" -gt 0 ]] ||
+        { echo "fuzz.sh: --seconds-of wants TARGET=SECONDS (a positive integer), got '$2'" >&2; exit 2; }
+      SECS_OF[${BASH_REMATCH[1]}]=${BASH_REMATCH[2]}; shift 2 ;;
     --build) BUILD="$2"; shift 2 ;;
     --jobs) JOBS="$2"; shift 2 ;;
     --artifacts) ART="$2"; shift 2 ;;
-    -h|--help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
     *) TARGETS+=("$1"); shift ;;
   esac
 done
 [[ ${#TARGETS[@]} -gt 0 ]] || TARGETS=("${ALL[@]}")
+for t in "${!SECS_OF[@]}"; do
+  [[ " ${ALL[*]} " == *" $t "* ]] || { echo "fuzz.sh: --seconds-of names no target '$t' (targets: ${ALL[*]})" >&2; exit 2; }
+done
 [[ "$SECS" =~ ^[0-9]+$ && "$SECS" -gt 0 ]] || { echo "fuzz.sh: --seconds wants a positive integer, got '$SECS'" >&2; exit 2; }
 [[ "$JOBS" =~ ^[0-9]+$ && "$JOBS" -gt 0 ]] || { echo "fuzz.sh: --jobs wants a positive integer, got '$JOBS'" >&2; exit 2; }
 BUILD=$(cd "$BUILD" 2>/dev/null && pwd) || { echo "fuzz.sh: no build directory '$BUILD'" >&2; exit 2; }
@@ -67,6 +76,8 @@ done
 SCRATCH=$(mktemp -d "${TMPDIR:-/tmp}/cms-fuzz.XXXXXX")
 trap 'rm -rf "$SCRATCH"' EXIT
 
+secs_of() { echo "${SECS_OF[$1]:-$SECS}"; }
+
 run_one() {
   local t="$1"
   local work="$SCRATCH/$t"
@@ -77,7 +88,7 @@ run_one() {
   [[ -f "$ROOT/fuzz/dict/$t.dict" ]] && dict=("-dict=$ROOT/fuzz/dict/$t.dict")
   local rc=0
   # -timeout: one input taking 10 s is a hang; -rss_limit_mb: ASan's shadow included.
-  "$BUILD/fuzz/fuzz_$t" -max_total_time="$SECS" -max_len="$(max_len "$t")" -timeout=10 -rss_limit_mb=2560 \
+  "$BUILD/fuzz/fuzz_$t" -max_total_time="$(secs_of "$t")" -max_len="$(max_len "$t")" -timeout=10 -rss_limit_mb=2560 \
     -print_final_stats=1 -artifact_prefix="$ART/$t-" "${dict[@]}" "$work/corpus" >"$ART/$t.log" 2>&1 || rc=$?
   echo "$rc" >"$work/rc"
   local seeds now
@@ -86,14 +97,16 @@ run_one() {
   echo "$seeds $now" >"$work/corpus_count"
 }
 
+# Longest first: the pool of --jobs ends when the last one does.
+mapfile -t ORDER < <(for t in "${TARGETS[@]}"; do echo "$(secs_of "$t") $t"; done | sort -s -k1,1nr | cut -d' ' -f2)
 START=$(date +%s)
 running=0
-for t in "${TARGETS[@]}"; do
+for t in "${ORDER[@]}"; do
   if [[ $running -ge $JOBS ]]; then
     wait -n || true
     running=$((running - 1))
   fi
-  echo "fuzz.sh: $t for ${SECS} s (log $ART/$t.log)"
+  echo "fuzz.sh: $t for $(secs_of "$t") s (log $ART/$t.log)"
   run_one "$t" &
   running=$((running + 1))
 done
@@ -101,7 +114,7 @@ wait || true
 WALL=$(( $(date +%s) - START ))
 
 failed=0
-printf '\n%-14s %12s %9s %7s %7s %13s  %s\n' target executions exec/s cov ft corpus result
+printf '\n%-14s %5s %12s %9s %7s %7s %13s  %s\n' target s executions exec/s cov ft corpus result
 for t in "${TARGETS[@]}"; do
   log="$ART/$t.log"
   rc=$(cat "$SCRATCH/$t/rc" 2>/dev/null || echo 99)
@@ -116,9 +129,9 @@ for t in "${TARGETS[@]}"; do
     result=FAIL
     failed=1
   fi
-  printf '%-14s %12s %9s %7s %7s %13s  %s\n' "$t" "${execs:-?}" "${eps:-?}" "${cov:-?}" "${ft:-?}" "$seeds->$now" "$result"
+  printf '%-14s %5s %12s %9s %7s %7s %13s  %s\n' "$t" "$(secs_of "$t")" "${execs:-?}" "${eps:-?}" "${cov:-?}" "${ft:-?}" "$seeds->$now" "$result"
 done
-echo "fuzz.sh: wall time ${WALL} s for ${#TARGETS[@]} target(s), ${SECS} s each, ${JOBS} at a time"
+echo "fuzz.sh: wall time ${WALL} s for ${#TARGETS[@]} target(s), ${SECS} s each unless --seconds-of, ${JOBS} at a time"
 
 if [[ $failed -ne 0 ]]; then
   echo >&2
