@@ -60,11 +60,12 @@ cms_add_stream_case(can_stream_replay EXIT 4 RUN "${_udp_run}" MSG "cms-ik run: 
 # known limitations) and was 68 mm off at 7 s, 8 mm at 8.6 s; how fast it converges is not this
 # case's question (a fault-matrix row: followed within the limits, no fault).
 # The convergence itself (1 mm by 6 s) is asserted on the simulated drive: udp_stream_jump
-# (tests/integration/udp_tests.cmake, which sets _jump for both).
+# (tests/integration/udp_tests.cmake, which sets _jump for both; CHECK wants it as a list).
+separate_arguments(_jump_list UNIX_COMMAND "${_jump}")
 cms_add_stream_case(can_stream_jump EXIT 0 RUN "${_udp_run} --duration 9"
                     SENDER "${_sender} ${_jump} --duration 30"
                     SUMMARY "s['drive']['fault'] == 'none'"
-                    CHECK --reason completed --ramp ${_jump} --converge-within 6.5 --converge-tol 0.1)
+                    CHECK --reason completed --ramp ${_jump_list} --converge-within 6.5 --converge-tol 0.1)
 
 # SIGTERM and SIGINT 1.5 s into the cycle, with the arm following the 0.25 m/s ramp: the IK's safe stop to rest
 # (on the wire within q̈_max, then the CiA 402 disable and NMT stop), log and summary complete and

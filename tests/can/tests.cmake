@@ -85,8 +85,11 @@ function(cms_add_can_case name)
   endif()
   list(APPEND args ${C_CASE_ARGS})
   # The run inside UML, the checks (Python, can_replay) on the host: run_can_case.sh --vcan-env.
-  cms_add_vcan_test(NAME ${name} TIMEOUT 120 SUBMITS_JOBS
-                    COMMAND bash "${_can_dir}/run_can_case.sh" ${args} --vcan-env "${CMS_VCAN_ENV}" --job-timeout 120)
+  # 60 s per run: the longest (can_sec5, 20 s of motion) takes ~25 s there. It also bounds how
+  # long a wedged UML (its timers lost, the job never ends: seen twice in CI) holds the suite
+  # before vcan-env.sh gives up on it (t + 30 s) and retries in a fresh one.
+  cms_add_vcan_test(NAME ${name} TIMEOUT 60 SUBMITS_JOBS
+                    COMMAND bash "${_can_dir}/run_can_case.sh" ${args} --vcan-env "${CMS_VCAN_ENV}" --job-timeout 60)
   # Alone on the machine: a unit test beside it would take the CPU that UML's timing needs.
   set_property(TEST ${name} PROPERTY RUN_SERIAL TRUE)
 endfunction()
