@@ -6,6 +6,8 @@ set(_core_sources
   src/joint_limit.cpp
   src/task_priority.cpp
   src/ik_step.cpp
+  src/delay_line.cpp
+  src/ik_controller.cpp
   src/status.cpp
   src/reference_datagram.cpp)
 # As absolute paths, for the copies compiled with other switches (here, and in tests/: the

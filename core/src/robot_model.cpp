@@ -38,6 +38,10 @@ ControllerConfig paper_default() noexcept {
   k.stop_margin_rad = 0.0;
   k.R_min_m = 0.05;
   k.cos_pitch_min = 0.05;
+  k.predictor_delay_s = 0.04;             // the structural delay of paper Sec. II
+  k.predictor_filter_s = 0.1;             // [CAL] measured on paper-sec5 with a wrong d^ (docs/IK.md)
+  k.following_error_rad = deg2rad(1.0);   // [CAL]: the robot data give no window; CiA 402 practice
+  k.following_error_time_s = 0.1;
   return c;
 }
 

@@ -10,6 +10,8 @@
 #include "scenarios.hpp"
 #include "text_cat.hpp"
 
+#include "cms/hal/sim_drive.hpp"
+
 #include <algorithm>
 #include <set>
 #include <vector>
@@ -31,6 +33,8 @@ constexpr OptionSpec kOptions[] = {
     {"--no-compensation", ""},
     {"--scaling", "POLICY"},
     {"--start-deg", "A1,...,A6"},
+    {"--delay", "S"},
+    {"--predictor-delay", "S"},
     {"--list-scenarios", ""},
     {"--quiet", ""},
     {"--help", ""},
@@ -173,6 +177,14 @@ Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view
       Outcome<core::Vec6> q = parse_start_deg(value);
       if (!q) return fail(q.error());
       o.start_q_rad = q.value();
+    } else if (name == "--delay" || name == "--predictor-delay") {
+      const double hi = name == "--delay" ? static_cast<double>(hal::kSimMaxDelayCycles) * core::paper_default().ik.Ts_s
+                                          : max_predictor_delay_s();
+      double d = 0.0;
+      if (parse_double(value, d) != NumberParse::Ok || !(d >= 0.0) || d > hi) {
+        return usage_error(cat(name, " '", value, "' is not valid, expected seconds >= 0 and <= ", fmt("%g", hi)));
+      }
+      (name == "--delay" ? o.delay_s : o.predictor_delay_s) = d;
     } else if (name == "--list-scenarios") {
       o.list_scenarios = true;
     } else if (name == "--quiet") {
@@ -193,20 +205,26 @@ Outcome<SimulateOptions> parse_simulate_options(std::span<const std::string_view
 std::string main_help() {
   return cat("cms-ik ", CMS_IK_VERSION,
              ": inverse kinematics for a robot-arm motion simulator (task priority, Fig. 3 scaling,\n"
-             "last-moment joint-limit stop with locked-joint compensation).\n"
+             "last-moment joint-limit stop with locked-joint compensation, a Smith predictor for the\n"
+             "robot's delay).\n"
              "\n"
              "Usage:\n"
-             "  cms-ik simulate [options]  run the IK offline on the ideal joint model; write a log and a summary\n"
+             "  cms-ik simulate [options]  run the IK offline on the simulated drive (default: the ideal joint\n"
+             "                            model; --delay S: the robot's plant); write a log and a summary\n"
              "  cms-ik run --drive sim [options]\n"
              "                            run the IK in real time (every Ts) on the simulated drive; log, summary\n"
+             "  cms-ik run --drive can --iface IFACE [options]\n"
+             "                            the same on six CANopen CiA 402 drives over SocketCAN\n"
              "  cms-ik config --dump       print the effective configuration (JSON; --config FILE, --check FILE)\n"
              "  cms-ik --help              show this text\n"
              "  cms-ik --version           print the version\n"
              "\n"
              "'cms-ik simulate --help' and 'cms-ik run --help' list their options.\n"
-             "Exit codes: 0 success; 1 a run failed while writing its output; 2 bad command line or input file\n"
-             "(nothing was run); run also: 1 its safe stop timed out, 3 drive fault, 6 too many consecutive\n"
-             "overruns, 7 a --realtime-required step failed.\n");
+             "Exit codes: 0 success; 1 a run failed while writing its output; 2 bad command line, configuration\n"
+             "or input file (nothing was run); run also: 1 its safe stop timed out, 3 drive fault (a joint\n"
+             "that does not follow its targets included), 4 the reference stream stopped, 5 it never\n"
+             "started, 6 too many consecutive overruns, 7 a --realtime-required step failed, 8 the drive's\n"
+             "start-up failed (nothing moved).\n");
 }
 
 std::string simulate_help() {
@@ -221,10 +239,10 @@ std::string simulate_help() {
   const Scenario* def = find_scenario(kDefaultScenario);
   std::string h;
   h += "Usage: cms-ik simulate [options]\n\n";
-  h += "Runs the IK cycle offline, as fast as possible, in closed loop with the ideal joint\n";
-  h += cat("model q(k+1) = q(k) + Ts*u(k) (Ts = ", fmt("%g", cfg.ik.Ts_s * 1e3),
-           " ms, no delay, at rest before the start) on the paper's\n");
-  h += "robot model. Writes a per-cycle CSV log (deterministic: the same command line gives a\n";
+  h += "Runs the IK cycle offline, as fast as possible, in closed loop with the simulated drive of\n";
+  h += cat("cms-ik run --drive sim: by default the ideal joint model q(k+1) = q(k) + Ts*u(k) (Ts = ",
+           fmt("%g", cfg.ik.Ts_s * 1e3), " ms,\nno delay, at rest before the start) on the paper's ");
+  h += "robot model; --delay gives it the robot's\nplant delay. Writes a per-cycle CSV log (deterministic: the same command line gives a\n";
   h += "byte-identical log) and a JSON summary, and prints the summary.\n";
   h += "Units: m, rad, s in files; degrees only where noted.\n\n";
   h += "Reference (one of the two):\n";
@@ -255,14 +273,23 @@ std::string simulate_help() {
   h += help_line("--start-deg",
                  cat("start joint angles A1..A6 in degrees, inside the joint limits\n", limits,
                      "\n(default: the scenario's start; with --reference q0 = ", deg_list(core::paper_q0()), ")"));
+  h += help_line("--delay",
+                 cat("plant delay of the simulated drive in s (default 0, the paper's model (1); the\n"
+                     "robot's is ", fmt("%g", cfg.ik.predictor_delay_s), " s): target_j is executed d later, linearly\n"
+                     "interpolated between targets"));
+  h += help_line("--predictor-delay",
+                 "delay model d^ of the Smith predictor in s (default: the --delay value, a\n"
+                 "perfect model; 0 = no predictor, the IK on the measured q)");
   h += help_line("--no-compensation", "switch off the locked-joint compensation of eq. (10) (default: on)");
   h += help_line("--scaling",
                  "Fig. 3 policy when scaling along the command misses the box:\n"
                  "increment (default, the paper's) or closest (closest point of the box)");
   h += "Output:\n";
   h += help_line("--log",
-                 "per-cycle log (default: cms-ik-log.csv): the columns of\n"
-                 "shared/design/log-format.md, then lock_passes (eq. (10) passes)");
+                 "per-cycle log (default: cms-ik-log.csv): the columns of docs/log-format.md:\n"
+                 "the common ones, lock_passes (eq. (10) passes), target1_rad..target6_rad (the\n"
+                 "targets sent), qhat1_rad..qhat6_rad (the state the IK ran on) and ferr_max_rad\n"
+                 "(max |q_meas - the predictor's replay|)");
   h += help_line("--summary", "run summary (default: cms-ik-summary.json)");
   h += help_line("--quiet", "do not print the summary on stdout (errors still go to stderr)");
   h += "Other:\n";

@@ -5,6 +5,7 @@
 #include "text_cat.hpp"
 
 #include "cms/core/types.hpp"
+#include "cms/core/ik_controller.hpp"
 #include "cms/hal/sim_drive.hpp"
 
 #include <nlohmann/json.hpp>
@@ -32,12 +33,12 @@ using nlohmann::json;
 // identical() below, or it would silently be neither configurable nor dumped.
 // These sizes are the reminder (x86-64 / AArch64 layout).
 static_assert(sizeof(core::RobotModel) == 528, "RobotModel changed: update visit_config() and identical()");
-static_assert(sizeof(core::IkParams) == 128, "IkParams changed: update visit_config() and identical()");
+static_assert(sizeof(core::IkParams) == 160, "IkParams changed: update visit_config() and identical()");
 static_assert(sizeof(SimDriveSettings) == 16, "SimDriveSettings changed: update visit_config() and identical()");
 static_assert(sizeof(CanDriveSettings) == 200, "CanDriveSettings changed: update visit_config() and identical()");
 static_assert(sizeof(LoopSettings) == 32, "LoopSettings changed: update visit_config() and identical()");
 static_assert(sizeof(StreamSettings) == 152, "StreamSettings changed: update visit_config() and identical()");
-static_assert(sizeof(AppConfig) == 1056, "AppConfig changed: update visit_config() and identical()");
+static_assert(sizeof(AppConfig) == 1088, "AppConfig changed: update visit_config() and identical()");
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 //! Largest file accepted: a complete dump is about 2 kB; anything this big is not a config.
@@ -225,6 +226,10 @@ void visit_config(Cfg& c, V& v) {
   v.real("stop_margin_rad", k.stop_margin_rad, kNonNegative);
   v.real("R_min_m", k.R_min_m, kPositive);
   v.real("cos_pitch_min", k.cos_pitch_min, kOpenUnit);
+  v.real("predictor_delay_s", k.predictor_delay_s, kDelay);
+  v.real("predictor_filter_s", k.predictor_filter_s, kNonNegative);
+  v.real("following_error_rad", k.following_error_rad, kPositive);
+  v.real("following_error_time_s", k.following_error_time_s, kPositive);
   v.end();
 
   v.begin("sim_drive");
@@ -704,6 +709,12 @@ std::string cross_check(const AppConfig& c) {
                    cat("must be <= ", std::to_string(hal::kSimMaxDelayCycles), " cycles of ik.Ts_s = ",
                        number_text(max_delay), " s (the simulated drive's target history)"));
   }
+  const double max_model = static_cast<double>(core::kMaxPredictorDelayCycles) * k.Ts_s;
+  if (!(k.predictor_delay_s / k.Ts_s <= static_cast<double>(core::kMaxPredictorDelayCycles))) {
+    return key_msg("ik.predictor_delay_s", number_text(k.predictor_delay_s),
+                   cat("must be <= ", std::to_string(core::kMaxPredictorDelayCycles), " cycles of ik.Ts_s = ",
+                       number_text(max_model), " s (the predictor's target history)"));
+  }
   const CanDriveSettings& cd = c.can_drive;
   const double hb_period_s = 1e-3 * cd.heartbeat_period_ms;
   if (!(cd.heartbeat_timeout_s > hb_period_s)) {
@@ -834,6 +845,9 @@ bool identical(const AppConfig& a, const AppConfig& b) {
          same(ka.K_per_s, kb.K_per_s) && ka.scaling == kb.scaling && ka.compensate_locked == kb.compensate_locked &&
          same(ka.stop_alpha, kb.stop_alpha) && same(ka.stop_margin_rad, kb.stop_margin_rad) &&
          same(ka.R_min_m, kb.R_min_m) && same(ka.cos_pitch_min, kb.cos_pitch_min) &&
+         same(ka.predictor_delay_s, kb.predictor_delay_s) && same(ka.following_error_rad, kb.following_error_rad) &&
+         same(ka.following_error_time_s, kb.following_error_time_s) &&
+         same(ka.predictor_filter_s, kb.predictor_filter_s) &&
          same(a.sim_drive.delay_s, b.sim_drive.delay_s) && same(a.sim_drive.quantum_rad, b.sim_drive.quantum_rad) &&
          a.can_drive.node_base == b.can_drive.node_base &&
          a.can_drive.max_missing_tpdo == b.can_drive.max_missing_tpdo &&

@@ -28,7 +28,7 @@ namespace {
 constexpr OptionSpec kOptions[] = {
     {"--udp", "[ADDR:]PORT"},    {"--config", "FILE.json"},
     {"--drive", "KIND"},         {"--iface", "IFACE"},     {"--scenario", "NAME"},   {"--reference", "FILE.csv"}, {"--duration", "S"},
-    {"--delay", "S"},            {"--log", "FILE.csv"},    {"--summary", "FILE.json"},  {"--realtime", ""},
+    {"--delay", "S"},            {"--predictor-delay", "S"}, {"--log", "FILE.csv"},    {"--summary", "FILE.json"},  {"--realtime", ""},
     {"--realtime-required", ""}, {"--priority", "N"},      {"--cpu", "N"},              {"--max-overruns", "N"},
     {"--no-compensation", ""},   {"--quiet", ""},          {"--help", ""},
 };
@@ -75,6 +75,14 @@ double max_delay_s() { return static_cast<double>(hal::kSimMaxDelayCycles) * cor
 
 }  // namespace
 
+double max_predictor_delay_s() {
+  return static_cast<double>(core::kMaxPredictorDelayCycles) * core::paper_default().ik.Ts_s;
+}
+
+namespace {
+
+}  // namespace
+
 Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
   RunOptions o;
   Outcome<std::vector<ScannedOption>> scanned = scan_options(args, kOptions);
@@ -117,6 +125,10 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
       Outcome<double> d = parse_seconds(name, value, 0.0, true, max_delay_s());
       if (!d) return fail(d.error());
       o.delay_s = d.value();
+    } else if (name == "--predictor-delay") {
+      Outcome<double> d = parse_seconds(name, value, 0.0, true, max_predictor_delay_s());
+      if (!d) return fail(d.error());
+      o.predictor_delay_s = d.value();
     } else if (name == "--log") {
       if (value.empty()) return usage_error("--log needs a file name, expected --log FILE.csv");
       o.log_file = std::string(value);
@@ -198,7 +210,7 @@ std::string run_help() {
                  "required. sim: the in-process simulated robot (delayed, interpolated execution\n"
                  "of the targets, refuses targets beyond the joint limits or qd_max).\n"
                  "can: six CANopen CiA 402 drives in cyclic synchronous position mode on\n"
-                 "--iface (shared/design/can-protocol.md, docs/can-protocol.md): start-up (boot-up,\n"
+                 "--iface (docs/can-protocol.md): start-up (boot-up,\n"
                  "SDO configuration, power state machine with target = actual), then per cycle SYNC,\n"
                  "TPDO1 collection, IK, RPDO1. A start-up failure names node and step (exit 8,\n"
                  "nothing moved); a fault in motion (EMCY, fault statusword, heartbeat lost, bus-off,\n"
@@ -207,7 +219,18 @@ std::string run_help() {
   h += help_line("--iface", "SocketCAN interface of --drive can, e.g. can0 or vcan0");
   h += help_line("--delay", cat("plant delay of the simulated drive in s, >= 0 and <= ", fmt("%g", max_delay_s()),
                                 "\n(default: ", fmt("%g", app.sim_drive.delay_s),
-                                " s, the paper's; 0 = the ideal integrator, as cms-ik simulate)"));
+                                " s, the paper's; 0 = the ideal integrator, as cms-ik simulate).\n"
+                                "The predictor's model follows it unless --predictor-delay is given"));
+  h += help_line("--predictor-delay",
+                 cat("delay model d^ of the Smith predictor in s, >= 0 and <= ", fmt("%g", max_predictor_delay_s()),
+                     "\n(default: ik.predictor_delay_s, ", fmt("%g", cfg.ik.predictor_delay_s),
+                     " s, the robot's; with --drive sim and --delay: that delay).\n"
+                     "The IK runs on q^ = target + (q_meas - the targets replayed through d^);\n"
+                     "0 = no predictor (the IK on the measured q). A joint whose q_meas differs\n"
+                     "from the replay by more than ", fmt("%g", core::rad2deg(cfg.ik.following_error_rad)),
+                     " deg for ", fmt("%g", cfg.ik.following_error_time_s),
+                     " s (ik.following_error_rad, _time_s) is a\n"
+                     "drive fault: the arm brakes to rest, the joint is named (exit 3)"));
   h += help_line("--config", "configuration file (the format of cms-ik config --dump; default: the\n"
                              "built-in paper configuration). Command-line options override it");
   h += "Reference (one of the three):\n";
@@ -244,7 +267,7 @@ std::string run_help() {
   h += "Output:\n";
   h += help_line("--log",
                  "per-cycle log (default: cms-ik-run-log.csv): the columns of\n"
-                 "shared/design/log-format.md and lock_passes, then target1_rad..target6_rad\n"
+                 "docs/log-format.md: the common ones and lock_passes, then target1_rad..target6_rad\n"
                  "(the targets sent), wake_latency_us, compute_us (wake-up to target written),\n"
                  "overrun (0/1), skipped_periods, drive_fault (0 = none), meas_valid_mask\n"
                  "(bit i-1 = joint i measured; unmeasured joints are nan and the cycle brakes),\n"
@@ -252,7 +275,9 @@ std::string run_help() {
                  "stop_phase (0 following, 1 the IK's safe stop, 2 joint brake: u is the brake,\n"
                  "the other columns the IK's for that pose), meas_predicted_mask (CAN: joints whose\n"
                  "TPDO was missing, reported at their last target), bus_tx_frames, bus_rx_frames,\n"
-                 "bus_dropped_frames, bus_error_frames (cumulative; 0 with --drive sim)");
+                 "bus_dropped_frames, bus_error_frames (cumulative; 0 with --drive sim),\n"
+                 "qhat1_rad..qhat6_rad (the predicted state the IK ran on), ferr_max_rad (max\n"
+                 "|q_meas - the predictor's replay of the targets|: the following error)");
   h += help_line("--summary",
                  "run summary (default: cms-ik-run-summary.json): the simulator's fields plus\n"
                  "wake_latency_us, overruns, loop, safe_stop, drive, reference_input, realtime");

@@ -17,6 +17,9 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args);
 
 std::string run_help();
 
+//! The longest delay model the predictor's target history can replay (core::kMaxPredictorDelayCycles).
+double max_predictor_delay_s();
+
 //! `cms-ik run ARGS`: returns the process exit code.
 int run_run_cli(std::span<const std::string_view> args, std::FILE* out, std::FILE* err);
 

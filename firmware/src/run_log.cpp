@@ -28,7 +28,7 @@ void add_vec(std::string& line, const core::Vec6& v) {
 
 }  // namespace
 
-std::vector<std::string> log_columns() {
+std::vector<std::string> log_columns(const std::vector<std::string>& extra_columns) {
   std::vector<std::string> c{"t_s"};
   for (int i = 1; i <= core::kJoints; ++i) c.push_back(cat("q", std::to_string(i), "_rad"));
   for (int i = 1; i <= core::kJoints; ++i) c.push_back(cat("u", std::to_string(i), "_rad_s"));
@@ -40,6 +40,10 @@ std::vector<std::string> log_columns() {
     c.emplace_back(n);
   }
   c.emplace_back("lock_passes");  // extra: eq. (10) re-solutions this cycle
+  for (int i = 1; i <= core::kJoints; ++i) c.push_back(cat("target", std::to_string(i), "_rad"));
+  c.insert(c.end(), extra_columns.begin(), extra_columns.end());
+  for (int i = 1; i <= core::kJoints; ++i) c.push_back(cat("qhat", std::to_string(i), "_rad"));
+  c.emplace_back("ferr_max_rad");
   return c;
 }
 
@@ -55,11 +59,10 @@ Outcome<Done> RunLogWriter::open(const std::string& path, const std::vector<std:
     return fail(cat(path, ": cannot create the log file (", std::strerror(errno), "), expected a writable path"));
   }
   std::string header;
-  for (const std::string& c : log_columns()) {
+  for (const std::string& c : log_columns(extra_columns)) {
     if (!header.empty()) header += ',';
     header += c;
   }
-  for (const std::string& c : extra_columns) header += cat(",", c);
   header += '\n';
   std::fwrite(header.data(), 1, header.size(), f_);
   return Done{};
@@ -68,10 +71,10 @@ Outcome<Done> RunLogWriter::open(const std::string& path, const std::vector<std:
 void RunLogWriter::write(const LogRow& row, std::string_view extra) {
   if (f_ == nullptr) return;
   line_.clear();
-  const core::IkDiagnostics& d = row.diag;
+  const core::IkDiagnostics& d = row.ctl.diag;
   add_number(line_, row.t_s);
-  add_vec(line_, row.q_rad);
-  add_vec(line_, row.u_rad_s);
+  add_vec(line_, row.q_meas_rad);
+  add_vec(line_, row.ctl.u_rad_s);
   add_vec(line_, d.r_d);
   add_vec(line_, d.r);
   add_number(line_, d.sigma_P);
@@ -82,8 +85,11 @@ void RunLogWriter::write(const LogRow& row, std::string_view extra) {
   add_integer(line_, static_cast<unsigned long>(d.locked));
   add_integer(line_, static_cast<unsigned long>(d.status));
   add_integer(line_, static_cast<unsigned long>(d.lock_passes < 0 ? 0 : d.lock_passes));
+  add_vec(line_, row.ctl.target_rad);
   line_.append(extra);
   if (!extra.empty()) line_ += ',';
+  add_vec(line_, row.ctl.q_hat_rad);
+  add_number(line_, row.ctl.ferr_max_rad);
   line_.back() = '\n';
   std::fwrite(line_.data(), 1, line_.size(), f_);
 }

@@ -4,7 +4,7 @@
 
 #include "outcome.hpp"
 
-#include "cms/core/ik_step.hpp"
+#include "cms/core/ik_controller.hpp"
 
 #include <cstdio>
 #include <string>
@@ -13,16 +13,17 @@
 
 namespace cms::app {
 
-//! Everything one log row holds: the IK's input pose, its command and diagnostics.
+//! Everything one log row holds: the measured pose and the controller's output
+//! (command, target, predicted state q^, following error, the IK's diagnostics).
 struct LogRow {
   double t_s = 0.0;
-  core::Vec6 q_rad = core::Vec6::Zero();
-  core::Vec6 u_rad_s = core::Vec6::Zero();
-  core::IkDiagnostics diag;
+  const core::Vec6& q_meas_rad;
+  const core::ControllerOutput& ctl;
 };
 
-//! The column names in order: the contract's, then the extras this tool appends.
-std::vector<std::string> log_columns();
+//! The column names in order: the contract's, lock_passes, target1..6_rad, then the
+//! caller's extra columns, then qhat1..6_rad and ferr_max_rad (docs/log-format.md).
+std::vector<std::string> log_columns(const std::vector<std::string>& extra_columns = {});
 
 //! Streams rows to a file. The file is opened (and so checked) before a run starts.
 class RunLogWriter {
@@ -33,7 +34,7 @@ class RunLogWriter {
   RunLogWriter& operator=(const RunLogWriter&) = delete;
 
   //! Create or truncate the file and write the header; `extra_columns` (cms-ik run's
-  //! timing and drive columns) follow the standard ones.
+  //! timing and drive columns) follow the targets, before the predictor's columns.
   Outcome<Done> open(const std::string& path, const std::vector<std::string>& extra_columns = {});
   //! `extra`: the values of the extra columns, comma-separated, no newline.
   void write(const LogRow& row, std::string_view extra = {});

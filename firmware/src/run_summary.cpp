@@ -66,10 +66,11 @@ SummaryAccumulator::SummaryAccumulator(const core::RobotModel& robot, double Ts_
   compute_us_.reserve(expected_cycles);
 }
 
-void SummaryAccumulator::add(double t_s, const core::Vec6& u_prev, const core::IkOutput& out, const core::Vec6& q_next,
-                             double compute_us) {
+void SummaryAccumulator::add(double t_s, const core::ControllerOutput& out, double compute_us) {
   const core::RobotModel& m = robot_;
   const core::Vec6& u = out.u_rad_s;
+  const core::Vec6& u_prev = out.u_prev_rad_s;
+  const core::Vec6& q_next = out.target_rad;
   const core::IkDiagnostics& d = out.diag;
   bool pos_bad = false;
   bool vel_bad = false;
@@ -111,11 +112,49 @@ void SummaryAccumulator::add(double t_s, const core::Vec6& u_prev, const core::I
   for (std::size_t b = 0; b < fig_.status_bit_cycles.size(); ++b) {
     if (((d.status >> b) & 1U) != 0U) ++fig_.status_bit_cycles[b];
   }
+  if (out.ferr_max_rad > fig_.max_following_error_rad) {
+    fig_.max_following_error_rad = out.ferr_max_rad;
+    fig_.max_following_error_joint = out.ferr_joint;
+  }
   compute_us_.push_back(compute_us);
   fig_.final_q_rad = q_next;
   fig_.final_u_rad_s = u;
   ++fig_.cycles;
   fig_.duration_s = static_cast<double>(fig_.cycles) * Ts_s_;
+}
+
+void SummaryAccumulator::add_executed(const core::Vec6& q, bool complete) {
+  if (!complete || !q.allFinite()) {
+    exec_have_ = 0;
+    return;
+  }
+  const core::RobotModel& m = robot_;
+  bool pos_bad = false;
+  bool vel_bad = false;
+  bool acc_bad = false;
+  for (int i = 0; i < core::kJoints; ++i) {
+    pos_bad = pos_bad || !(q(i) >= m.q_min_rad(i) - constraint_tol(m.q_min_rad(i))) ||
+              !(q(i) <= m.q_max_rad(i) + constraint_tol(m.q_max_rad(i)));
+    if (exec_have_ >= 1) {
+      const double v = (q(i) - exec_prev_[0](i)) / Ts_s_;
+      const double vmax = m.qd_max_rad_s(i);
+      vel_bad = vel_bad || !(std::fabs(v) <= vmax + constraint_tol(vmax) + 2.0 * resolution_rad_ / Ts_s_);
+    }
+    if (exec_have_ >= 2) {
+      const double a = (q(i) - 2.0 * exec_prev_[0](i) + exec_prev_[1](i)) / (Ts_s_ * Ts_s_);
+      const double amax = m.qdd_max_rad_s2(i);
+      // The second difference of doubles of order 1 rad carries ~1e-16 rad of rounding,
+      // i.e. ~1e-12 rad/s^2 after the division: far below any real excess.
+      acc_bad = acc_bad ||
+                !(std::fabs(a) <= amax * (1.0 + 1e-9) + 1e-9 + 4.0 * resolution_rad_ / (Ts_s_ * Ts_s_));
+    }
+  }
+  fig_.executed_violations.position += pos_bad ? 1U : 0U;
+  fig_.executed_violations.velocity += vel_bad ? 1U : 0U;
+  fig_.executed_violations.acceleration += acc_bad ? 1U : 0U;
+  exec_prev_[1] = exec_prev_[0];
+  exec_prev_[0] = q;
+  exec_have_ = std::min(exec_have_ + 1, 2);
 }
 
 RunFigures SummaryAccumulator::finish() const {
@@ -150,6 +189,8 @@ std::string summary_json(const RunSummary& s) {
   field("scaling", json_string(core::scaling_policy_name(in.scaling)));
   field("Ts_s", json_number_or_null(in.Ts_s));
   field("start_q_rad", json_vec(in.q_start_rad));
+  field("plant_delay_s", json_number_or_null(in.plant_delay_s));
+  field("predictor_delay_s", json_number_or_null(in.predictor_delay_s));
   field("log_file", json_string(in.log_file));
   field("cycles", count(f.cycles));
   field("duration_s", json_number_or_null(f.duration_s));
@@ -157,6 +198,12 @@ std::string summary_json(const RunSummary& s) {
   field("constraint_violations",
         cat("{\"position\": ", count(f.violations.position), ", \"velocity\": ", count(f.violations.velocity),
             ", \"acceleration\": ", count(f.violations.acceleration), "}"));
+  const ConstraintViolations& x = f.executed_violations;
+  field("executed_constraint_violations",
+        cat("{\"position\": ", count(x.position), ", \"velocity\": ", count(x.velocity), ", \"acceleration\": ",
+            count(x.acceleration), "}"));
+  field("max_following_error", cat("{\"rad\": ", json_number_or_null(f.max_following_error_rad), ", \"joint\": ",
+                                   std::to_string(f.max_following_error_joint), "}"));
   field("max_primary_error_rad", json_number_or_null(f.max_primary_error_rad));
   field("min_sigma_P", json_number_or_null(f.min_sigma_P));
   field("min_sigma_S", json_number_or_null(f.min_sigma_S));
@@ -217,6 +264,12 @@ void print_summary(const RunSummary& s, std::FILE* out) {
                static_cast<unsigned long long>(f.violations.position),
                static_cast<unsigned long long>(f.violations.velocity),
                static_cast<unsigned long long>(f.violations.acceleration));
+  std::fprintf(out, "  executed motion (measured q) violations: position %llu, velocity %llu, acceleration %llu\n",
+               static_cast<unsigned long long>(f.executed_violations.position),
+               static_cast<unsigned long long>(f.executed_violations.velocity),
+               static_cast<unsigned long long>(f.executed_violations.acceleration));
+  std::fprintf(out, "  max following error (predictor's c): %.4f deg (A%d)\n", core::rad2deg(f.max_following_error_rad),
+               f.max_following_error_joint);
   std::fprintf(out, "  max primary (roll, pitch) error: %.4f deg\n", core::rad2deg(f.max_primary_error_rad));
   std::fprintf(out, "  min sigma: P %.4f, S %.4f, T %.4f\n", f.min_sigma_P, f.min_sigma_S, f.min_sigma_T);
   if (f.lock_events.empty()) {

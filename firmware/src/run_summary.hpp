@@ -4,7 +4,7 @@
 
 #include "outcome.hpp"
 
-#include "cms/core/ik_step.hpp"
+#include "cms/core/ik_controller.hpp"
 
 #include <array>
 #include <cmath>
@@ -32,6 +32,8 @@ struct RunInfo {
   core::ScalingPolicy scaling = core::ScalingPolicy::IncrementScaling;
   double Ts_s = 0.0;
   core::Vec6 q_start_rad = core::Vec6::Zero();
+  double plant_delay_s = 0.0;      //!< the simulated drive's delay (NaN: a real drive, unknown)
+  double predictor_delay_s = 0.0;  //!< the predictor's model d^ (0: off)
   std::string log_file;
   std::string summary_file;
 };
@@ -42,11 +44,14 @@ struct LockEvent {
   std::optional<double> release_s;  //!< first cycle with it free again; none if locked at the end
 };
 
-//! Cycles whose command broke a constraint (4), counted from what was sent.
+//! Cycles that broke a constraint (4). For the commands: the target q_{k+1} = q_k + Ts u_k
+//! outside [q_min, q_max], |u_k| > qd_max, |u_k - u_{k-1}| > Ts qdd_max. For the executed
+//! motion (the measured q): q_k outside the range, and its finite differences
+//! (q_k - q_{k-1}) / Ts and (q_k - 2 q_{k-1} + q_{k-2}) / Ts^2 beyond qd_max and qdd_max.
 struct ConstraintViolations {
-  std::uint64_t position = 0;      //!< q_{k+1} = q_k + Ts u_k outside [q_min, q_max]
-  std::uint64_t velocity = 0;      //!< |u_k| > qd_max
-  std::uint64_t acceleration = 0;  //!< |u_k - u_{k-1}| > Ts qdd_max
+  std::uint64_t position = 0;
+  std::uint64_t velocity = 0;
+  std::uint64_t acceleration = 0;
 };
 
 struct ComputeStats {
@@ -59,7 +64,10 @@ struct RunFigures {
   std::uint64_t cycles = 0;
   double duration_s = 0.0;  //!< cycles * Ts: the time the commands cover
   std::string exit_reason = "completed";
-  ConstraintViolations violations;
+  ConstraintViolations violations;           //!< of the commands sent
+  ConstraintViolations executed_violations;  //!< of the measured (executed) motion
+  double max_following_error_rad = 0.0;      //!< max |c_k| (the predictor's model mismatch)
+  int max_following_error_joint = 0;         //!< its joint, 1-based (0: none)
   double max_primary_error_rad = 0.0;  //!< max |wrapped r_d - r| over roll and pitch
   double min_sigma_P = 0.0;
   double min_sigma_S = 0.0;
@@ -84,10 +92,15 @@ struct RunSummary {
 class SummaryAccumulator {
  public:
   SummaryAccumulator(const core::RobotModel& robot, double Ts_s, std::size_t expected_cycles);
-  //! One cycle: the command before it, what ik_step returned, the pose it leads to
-  //! and the measured compute time of the ik_step call.
-  void add(double t_s, const core::Vec6& u_prev, const core::IkOutput& out, const core::Vec6& q_next,
-           double compute_us);
+  //! One cycle: the controller's output (command, target sent, diagnostics) and the
+  //! measured compute time.
+  void add(double t_s, const core::ControllerOutput& out, double compute_us);
+  //! The executed position of the cycle; `complete`: every joint measured. A gap restarts
+  //! the finite differences.
+  void add_executed(const core::Vec6& q_rad, bool complete);
+  //! The measurement's resolution (an encoder's count, SimDrive's quantum; 0 = exact): the
+  //! finite differences of the executed motion allow what rounding to it can add.
+  void set_measurement_resolution(double rad) noexcept { resolution_rad_ = rad; }
   RunFigures finish() const;
 
  private:
@@ -97,6 +110,9 @@ class SummaryAccumulator {
   core::JointMask locked_ = 0;
   std::array<std::size_t, core::kJoints> open_event_{};  //!< index into lock_events while locked
   std::vector<double> compute_us_;
+  std::array<core::Vec6, 2> exec_prev_{};  //!< q_{k-1}, q_{k-2}
+  int exec_have_ = 0;                      //!< how many of them are valid
+  double resolution_rad_ = 0.0;
 };
 
 //! The summary as JSON text (hand-written: keys in a fixed order, numbers %.17g, non-finite as null).

@@ -1,6 +1,9 @@
-// The simulation loop. The order per cycle is fixed: sample, step, log,
-// accumulate, integrate; nothing but ik_step sits between the two clock reads.
+// The simulation loop. The order per cycle is fixed: read the drive, sample, update,
+// write, log, accumulate; nothing but the controller's update sits between the clock reads.
 #include "simulate.hpp"
+
+#include "cms/core/ik_controller.hpp"
+#include "cms/hal/sim_drive.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -15,31 +18,50 @@ std::uint64_t cycle_count(double duration_s, double Ts_s) noexcept {
 
 RunFigures simulate(const SimulationSetup& setup, RunLogWriter* log) {
   using Clock = std::chrono::steady_clock;
-  const core::ControllerConfig& cfg = setup.cfg;
+  core::ControllerConfig cfg = setup.cfg;
+  cfg.ik.predictor_delay_s = setup.predictor_delay_s.value_or(setup.plant_delay_s);
   const double Ts = cfg.ik.Ts_s;
   const std::uint64_t n = cycle_count(setup.duration_s, Ts);
   SummaryAccumulator acc(cfg.robot, Ts, static_cast<std::size_t>(n));
 
-  core::IkState state;
-  core::Vec6 q = setup.q_start_rad;
-  core::Vec6 u_prev = core::Vec6::Zero();  // the robot is at rest before the start
-  for (std::uint64_t k = 0; k < n; ++k) {
+  // The same plant as `cms-ik run --drive sim`: at delay 0 it returns each target as the
+  // next measurement, untouched, which is the integrator (1) q_{k+1} = q_k + Ts u_k.
+  hal::SimDriveConfig dc = hal::sim_drive_config(cfg, setup.q_start_rad);
+  dc.delay_s = setup.plant_delay_s;
+  hal::SimDrive drive(dc);
+  // No stop phase offline: the run is N cycles of following, so no stop speed applies.
+  core::IkController controller(cfg, 0.0);
+  const bool enabled = drive.enable() == hal::IoResult::Ok;
+  bool following_fault = false;
+  for (std::uint64_t k = 0; enabled && k < n; ++k) {
     // t_k from k, not by accumulation, so rounding does not drift over a long run.
     const double t = static_cast<double>(k) * Ts;
+    hal::JointMeasurement m;
+    if (drive.read(m) == hal::IoResult::Error) break;
     const RefSample ref = setup.reference->sample(t);
-    const core::IkInput in{q, u_prev, ref.r_d, ref.rd_dot, ref.valid};
+    core::ControllerInput in;
+    in.q_meas_rad = m.q_rad;
+    in.meas_valid = m.valid;
+    in.meas_predicted = m.predicted;
+    in.r_d = ref.r_d;
+    in.rd_dot = ref.rd_dot;
+    in.has_reference = ref.valid;
 
     const Clock::time_point t0 = Clock::now();
-    const core::IkOutput out = core::ik_step(cfg, in, state);
+    const core::ControllerOutput out = controller.update(in);
     const Clock::time_point t1 = Clock::now();
 
-    const core::Vec6 q_next = q + Ts * out.u_rad_s;
-    if (log != nullptr) log->write(LogRow{t, q, out.u_rad_s, out.diag});
-    acc.add(t, u_prev, out, q_next, std::chrono::duration<double, std::micro>(t1 - t0).count());
-    q = q_next;
-    u_prev = out.u_rad_s;
+    if (!out.started || drive.write(out.target_rad) != hal::IoResult::Ok) break;
+    following_fault = following_fault || out.following_fault;
+    if (log != nullptr) log->write(LogRow{t, m.q_rad, out});
+    acc.add(t, out, std::chrono::duration<double, std::micro>(t1 - t0).count());
+    acc.add_executed(m.q_rad, m.valid == core::kAllJoints);
   }
-  return acc.finish();
+  RunFigures f = acc.finish();
+  // Offline there is no stop to run: a following error only brakes the rest of the run.
+  if (following_fault) f.exit_reason = "following_error";
+  if (drive.faulted()) f.exit_reason = "drive_fault";
+  return f;
 }
 
 }  // namespace cms::app

@@ -10,6 +10,7 @@
 #include "text_cat.hpp"
 
 #include "cms/core/kinematics.hpp"
+#include "cms/hal/sim_drive.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -61,10 +62,16 @@ CommandResult run_simulate_command(const SimulateOptions& o) {
   if (!app) return usage_failure(app.error());
   if (o.compensation) app.value().controller.ik.compensate_locked = *o.compensation;
   if (o.scaling) app.value().controller.ik.scaling = *o.scaling;
+  // Offline the plant is SimDrive at --delay (0: the paper's model (1)); its delay is known
+  // exactly, so the predictor's model is that delay unless --predictor-delay says otherwise.
+  const double plant_delay_s = o.delay_s.value_or(0.0);
+  const double predictor_delay_s = o.predictor_delay_s.value_or(plant_delay_s);
+  app.value().controller.ik.predictor_delay_s = predictor_delay_s;
   if (Outcome<Done> ok = validate(app.value()); !ok) return usage_failure(ok.error());
   const core::ControllerConfig& cfg = app.value().controller;
 
   RunInfo info;
+  info.compute_what = "controller update";
   info.compensation = cfg.ik.compensate_locked;
   info.scaling = cfg.ik.scaling;
   info.Ts_s = cfg.ik.Ts_s;
@@ -73,6 +80,8 @@ CommandResult run_simulate_command(const SimulateOptions& o) {
 
   SimulationSetup setup;
   setup.cfg = cfg;
+  setup.plant_delay_s = plant_delay_s;
+  setup.predictor_delay_s = predictor_delay_s;
   std::optional<CsvTrajectory> csv;
   std::optional<ScenarioReference> scenario_ref;
   if (o.reference) {
@@ -103,6 +112,14 @@ CommandResult run_simulate_command(const SimulateOptions& o) {
     return usage_failure(ok.error());
   }
   info.q_start_rad = setup.q_start_rad;
+  info.plant_delay_s = plant_delay_s;
+  info.predictor_delay_s = cfg.ik.predictor_delay_s;
+  {
+    hal::SimDriveConfig dc = hal::sim_drive_config(cfg, setup.q_start_rad);
+    dc.delay_s = plant_delay_s;
+    char why[hal::kFaultReasonSize];
+    if (!hal::SimDrive::validate(dc, why, sizeof why)) return usage_failure(cat("--delay: ", why));
+  }
   if (!(setup.duration_s > 0.0 && setup.duration_s <= kMaxDuration_s)) {
     char buf[96];
     std::snprintf(buf, sizeof buf, "the duration must be > 0 s and <= %g s", kMaxDuration_s);

@@ -34,6 +34,8 @@ struct SimulateOptions {
   std::optional<bool> compensation;
   std::optional<core::ScalingPolicy> scaling;
   std::optional<core::Vec6> start_q_rad;  //!< none: the scenario's start, paper_q0() for a file
+  std::optional<double> delay_s;           //!< the simulated plant's delay; none: 0, model (1)
+  std::optional<double> predictor_delay_s; //!< the predictor's d^; none: the plant's delay
   bool list_scenarios = false;
   bool quiet = false;
   bool help = false;

@@ -12,34 +12,11 @@
 namespace cms::hal {
 namespace {
 
-//! A delay within this many cycles of a whole number is taken as that number:
-//! 0.036 s / 0.012 s is not exactly 3 in binary, and a delay that is meant to be
-//! a whole number of periods should return stored targets untouched.
-constexpr double kDelaySnapCycles = 1e-9;
 //! Relative slack on the step check: Ts qd_max itself must pass although the
 //! loop computed the step as a difference of rounded positions.
 constexpr double kStepRelSlack = 1e-9;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-struct DelaySplit {
-  double cycles = 0.0;  //!< delay / Ts, snapped
-  std::uint64_t whole = 0;
-  double frac = 0.0;
-};
-
-DelaySplit split_delay(double delay_s, double Ts_s) noexcept {
-  DelaySplit d;
-  d.cycles = delay_s / Ts_s;
-  const double nearest = std::round(d.cycles);
-  if (std::fabs(d.cycles - nearest) <= kDelaySnapCycles) d.cycles = nearest;
-  const double whole = std::floor(d.cycles);
-  d.frac = d.cycles - whole;
-  if (whole >= 0.0 && whole <= static_cast<double>(kSimMaxDelayCycles)) {
-    d.whole = static_cast<std::uint64_t>(whole);
-  }
-  return d;
-}
 
 // C variadic on purpose (CERT DCL50-CPP suppressed): with format(printf), -Wformat -Werror checks
 // every call's arguments against its format string, which a parameter pack handing `fmt` on to
@@ -87,8 +64,8 @@ bool SimDrive::validate(const SimDriveConfig& c, char* why, std::size_t n) noexc
     say(why, n, "delay_s %g s: must be finite and >= 0", c.delay_s);
     return false;
   }
-  const DelaySplit d = split_delay(c.delay_s, c.Ts_s);
-  if (!(d.cycles <= static_cast<double>(kSimMaxDelayCycles))) {
+  const core::DelaySplit d = core::split_delay(c.delay_s, c.Ts_s, kSimMaxDelayCycles);
+  if (!d.fits) {
     say(why, n, "delay_s %g s is %.2f cycles, more than the %zu the target history holds",
         c.delay_s, d.cycles, kSimMaxDelayCycles);
     return false;
@@ -104,6 +81,14 @@ bool SimDrive::validate(const SimDriveConfig& c, char* why, std::size_t n) noexc
   }
   if (c.missing_count < 0) {
     say(why, n, "missing_count %" PRId64 ": must be >= 0", c.missing_count);
+    return false;
+  }
+  if (c.lag_joint < 0 || c.lag_joint > core::kJoints) {
+    say(why, n, "lag_joint %d: must be 0 (none) or a joint 1..%d", c.lag_joint, core::kJoints);
+    return false;
+  }
+  if (!(std::isfinite(c.lag_time_constant_s) && c.lag_time_constant_s >= 0.0)) {
+    say(why, n, "lag_time_constant_s %g: must be finite and >= 0 (0 = stuck)", c.lag_time_constant_s);
     return false;
   }
   if ((c.missing_mask & ~core::kAllJoints) != 0U) {
@@ -151,29 +136,32 @@ SimDrive::SimDrive(const SimDriveConfig& config) noexcept : cfg_(config) {
     state_ = State::Faulted;
     return;
   }
-  const DelaySplit d = split_delay(cfg_.delay_s, cfg_.Ts_s);
-  delay_whole_ = d.whole;
-  delay_frac_ = d.frac;
+  delay_ = core::split_delay(cfg_.delay_s, cfg_.Ts_s, kSimMaxDelayCycles);
+  if (cfg_.lag_joint > 0 && cfg_.lag_time_constant_s > 0.0) {
+    lag_gain_ = 1.0 - std::exp(-cfg_.Ts_s / cfg_.lag_time_constant_s);
+  }
   held_rad_ = cfg_.q_start_rad;
   targets_.fill(held_rad_);
 }
 
-const core::Vec6& SimDrive::target(std::uint64_t j) const noexcept {
-  return targets_[j % kSimTargetHistory];
+core::Vec6 SimDrive::plant_at(std::uint64_t k) const noexcept { return targets_.delayed(k, delay_); }
+
+bool SimDrive::lagging(std::uint64_t k) const noexcept {
+  return cfg_.lag_joint > 0 && cfg_.lag_from_cycle >= 0 && k >= static_cast<std::uint64_t>(cfg_.lag_from_cycle);
 }
 
-core::Vec6 SimDrive::plant_at(std::uint64_t k) const noexcept {
-  // t_k - delay = (j - frac) Ts with j = k - whole: between target_{j-1} and
-  // target_j. Before t = 0 the arm is at target_0 = start.
-  if (k < delay_whole_) return target(0);
-  const std::uint64_t j = k - delay_whole_;
-  if (delay_frac_ == 0.0 || j == 0) return target(j);
-  const core::Vec6& hi = target(j);
-  return hi + delay_frac_ * (target(j - 1) - hi);
+void SimDrive::advance_lag() noexcept {
+  if (cfg_.lag_joint <= 0) return;
+  const int j = cfg_.lag_joint - 1;
+  const double ideal = plant_at(cycle_)(j);
+  lag_rad_ = lagging(cycle_) ? lag_rad_ + lag_gain_ * (ideal - lag_rad_) : ideal;
 }
 
 core::Vec6 SimDrive::plant_position_rad() const noexcept {
-  return state_ == State::Enabled ? plant_at(cycle_) : held_rad_;
+  if (state_ != State::Enabled) return held_rad_;
+  core::Vec6 p = plant_at(cycle_);
+  if (lagging(cycle_)) p(cfg_.lag_joint - 1) = lag_rad_;
+  return p;
 }
 
 core::Vec6 SimDrive::quantised(const core::Vec6& q) const noexcept {
@@ -192,7 +180,7 @@ bool SimDrive::in_missing_window(std::uint64_t k) const noexcept {
 }
 
 void SimDrive::hold_here() noexcept {
-  if (state_ == State::Enabled) held_rad_ = plant_at(cycle_);
+  if (state_ == State::Enabled) held_rad_ = plant_position_rad();
 }
 
 void SimDrive::latch(DriveFault code, int joint) noexcept {
@@ -236,7 +224,7 @@ bool SimDrive::check_target(const core::Vec6& t) noexcept {
       return false;
     }
   }
-  const core::Vec6& prev = target(cycle_);
+  const core::Vec6& prev = targets_.at(cycle_);
   for (int i = 0; i < core::kJoints; ++i) {
     const double step = std::fabs(t(i) - prev(i));
     const double max_step = cfg_.Ts_s * L.qd_max_rad_s(i) * (1.0 + kStepRelSlack) + tol;
@@ -263,6 +251,7 @@ IoResult SimDrive::enable() noexcept {
       // CSP bring-up: the target history starts at the arm, so the first
       // target the loop derives from read() continues the motion without a jump.
       targets_.fill(held_rad_);
+      if (cfg_.lag_joint > 0) lag_rad_ = held_rad_(cfg_.lag_joint - 1);
       state_ = State::Enabled;
       return IoResult::Ok;
   }
@@ -315,8 +304,9 @@ IoResult SimDrive::write(const core::Vec6& target_q_rad) noexcept {
     ++stats_.errors;
     return IoResult::Error;
   }
-  targets_[(cycle_ + 1) % kSimTargetHistory] = target_q_rad;
+  targets_.set(cycle_ + 1, target_q_rad);
   ++cycle_;
+  advance_lag();
   ++stats_.writes;
   return IoResult::Ok;
 }

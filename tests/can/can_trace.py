@@ -23,6 +23,10 @@ Reads the trace (what was on the wire, independent of the controller's own log) 
                   last operation-enabled RPDO1 on the wire; and that cycle is at or after the
                   fault time (S s after the first SYNC on the wire, cms-host-sim's time base)
                   minus two cycles
+  --quiet-from S --run-log CSV [--quiet-deg-s V]
+                  the arm is quiet: every target step on the wire from the log's t_s >= S on, while
+                  following (stop_phase 0), is below V deg/s (default 1). The wire's k-th
+                  operation-enabled RPDO1 batch is the log's k-th cycle (skipped periods send none)
 Prints what it found; exit 1 with the reasons when a check fails, 2 on bad input.
 """
 import argparse
@@ -419,6 +423,37 @@ def check_run_log(frames, base, cfg, log_path, summary_path, fault_at, fault_tex
             report.append(f"fault injected at {t_fault:.6f}: the log's last cycle is {t_wire - t_fault:+.3f} s from it")
 
 
+def check_quiet(frames, base, cfg, log_path, from_s, deg_s, problems, report):
+    import math
+    rows = read_run_log(log_path, problems)
+    if rows is None:
+        return
+    cd, ts = cfg["can_drive"], cfg["ik"]["Ts_s"]
+    enabled = [b for b in rpdo_batches(frames, base) if b[1] == 0x000F and len(b[2]) == 6]
+    if len(enabled) < len(rows):
+        problems.append(f"quiet: {len(enabled)} operation-enabled RPDO1 batches on the wire, the log has {len(rows)} cycles")
+        return
+    worst, worst_t, checked = 0.0, None, 0
+    for k in range(1, len(rows)):
+        r = rows[k]
+        if float(r["t_s"]) < from_s or int(r["stop_phase"]) != 0:
+            continue
+        for n in NODES:
+            step = (enabled[k][2][n] - enabled[k - 1][2][n]) / cd["counts_per_rad"][n - 1]
+            speed = math.degrees(abs(step) / ts)
+            if speed > worst:
+                worst, worst_t = speed, float(r["t_s"])
+        checked += 1
+    if checked == 0:
+        problems.append(f"quiet: no following cycle at t_s >= {from_s} s in the log")
+    elif worst >= deg_s:
+        problems.append(f"quiet: a target step of {worst:.3f} deg/s on the wire at t_s = {worst_t} s "
+                        f"(from {from_s} s on, {checked} cycles), expected < {deg_s} deg/s")
+    else:
+        report.append(f"quiet: from t_s = {from_s} s, {checked} following cycles on the wire, max target speed "
+                      f"{worst:.3f} deg/s < {deg_s} deg/s")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("trace")
@@ -442,8 +477,10 @@ def main():
     ap.add_argument("--fault-text")
     ap.add_argument("--host-sim-out")
     ap.add_argument("--partial-log")
+    ap.add_argument("--quiet-from", type=float, metavar="S")
+    ap.add_argument("--quiet-deg-s", type=float, default=1.0, metavar="V")
     a = ap.parse_args()
-    if a.run_log and not a.summary:
+    if a.run_log and not a.summary and a.quiet_from is None:
         ap.error("--run-log needs --summary")
     frames = parse(a.trace)
     problems, report = [], []
@@ -472,7 +509,12 @@ def main():
         if a.partial_log:
             with open(a.config or a.limits) as f:
                 check_partial_log(frames, a.node_base, json.load(f), a.partial_log, problems, report)
-        if a.run_log:
+        if a.quiet_from is not None:
+            if not a.run_log:
+                ap.error("--quiet-from needs --run-log")
+            with open(a.config or a.limits) as f:
+                check_quiet(frames, a.node_base, json.load(f), a.run_log, a.quiet_from, a.quiet_deg_s, problems, report)
+        if a.run_log and a.summary:
             cfg_path = a.config or a.limits
             if not cfg_path:
                 ap.error("--run-log needs --config or --limits (the cms-ik config --dump JSON)")

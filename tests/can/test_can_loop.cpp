@@ -133,8 +133,8 @@ TEST_CASE("Section V over the CAN stack equals the simulated drive with the wire
     REQUIRE(can.records[k].cycle == ref.records[k].cycle);
     CHECK(can.records[k].meas_valid == core::kAllJoints);
     CHECK(can.records[k].meas_predicted == 0);
-    for (std::size_t j = 0; j < 6; ++j) {
-      worst = std::max(worst, std::fabs(can.records[k].q_meas_rad[j] - ref.records[k].q_meas_rad[j]));
+    for (int j = 0; j < core::kJoints; ++j) {
+      worst = std::max(worst, std::fabs(can.records[k].q_meas_rad(j) - ref.records[k].q_meas_rad(j)));
     }
   }
   MESSAGE("Section V, " << can.records.size() << " cycles over the loopback CAN stack: max |dq| = " << worst

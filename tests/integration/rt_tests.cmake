@@ -10,3 +10,5 @@ cms_add_test(NAME test_rt_alloc LABEL integration SOURCES integration/test_rt_al
 # It starts the cms-ik executable (and signals it).
 cms_add_test(NAME test_rt_process LABEL integration SOURCES integration/test_rt_process.cpp LIBS cms_app
              RUNS cms-ik)
+# The loop at the robot's delay with the predictor; the following-error stop (SimDrive lag injection).
+cms_add_test(NAME test_rt_delay LABEL integration SOURCES integration/test_rt_delay.cpp LIBS cms_app)

@@ -177,7 +177,7 @@ TEST_CASE("default outputs, the printed block and --quiet") {
   CHECK(contains(r.out, "scenario paper-sec5, 20 cycles of 12 ms"));
   CHECK(contains(r.out, "constraint violations: position 0, velocity 0, acceleration 0"));
   CHECK(contains(r.out, "max primary (roll, pitch) error"));
-  CHECK(contains(r.out, "ik_step compute"));
+  CHECK(contains(r.out, "controller update compute"));
   const Result q = cms_ik(dir, "simulate --duration 0.24 --quiet");
   CHECK(q.code == 0);
   CHECK(q.out.empty());

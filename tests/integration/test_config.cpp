@@ -127,7 +127,11 @@ TEST_CASE("the built-in dump is paper_default() field by field") {
   CHECK(same_number(k.at("R_min_m"), p.ik.R_min_m));
   CHECK(same_number(k.at("cos_pitch_min"), p.ik.cos_pitch_min));
   CHECK(k.at("task_split") == json::parse(R"({"primary": ["roll", "pitch"], "secondary": ["R", "alpha", "z", "yaw"]})"));
-  CHECK(k.size() == 11);
+  CHECK(same_number(k.at("predictor_delay_s"), p.ik.predictor_delay_s));
+  CHECK(same_number(k.at("following_error_rad"), p.ik.following_error_rad));
+  CHECK(same_number(k.at("following_error_time_s"), p.ik.following_error_time_s));
+  CHECK(same_number(k.at("predictor_filter_s"), p.ik.predictor_filter_s));
+  CHECK(k.size() == 15);
 
   // The paper's numbers, not only whatever paper_default() says today.
   CHECK(k.at("Ts_s").get<double>() == 0.012);

@@ -38,11 +38,11 @@ void take(app::LogRing& ring, Seen& seen) noexcept {
     seen.order_ok = seen.order_ok && (seen.records == 0 || r.cycle > seen.last_cycle);
     seen.last_cycle = r.cycle;
     ++seen.records;
-    seen.stopping += r.phase != app::LoopPhase::Running ? 1U : 0U;
-    seen.braking += r.phase == app::LoopPhase::Braking ? 1U : 0U;
+    seen.stopping += r.ctl.phase != app::LoopPhase::Running ? 1U : 0U;
+    seen.braking += r.ctl.phase == app::LoopPhase::Braking ? 1U : 0U;
     seen.overrun_records += r.skipped_periods > 0 ? 1U : 0U;
-    seen.meas_rejected += (r.status & core::kMeasRejected) != 0U ? 1U : 0U;
-    seen.locked += r.locked != 0U ? 1U : 0U;
+    seen.meas_rejected += (r.ctl.diag.status & core::kMeasRejected) != 0U ? 1U : 0U;
+    seen.locked += r.ctl.diag.locked != 0U ? 1U : 0U;
   }
 }
 

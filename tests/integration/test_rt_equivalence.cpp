@@ -150,7 +150,7 @@ TEST_CASE("the paper's plant delay: paper-sec5 keeps every constraint at the dri
   core::Vec6 prev_target = rig.q_start;
   core::Vec6 prev_step = core::Vec6::Zero();
   for (const CycleRecord& r : recs) {
-    const core::Vec6 t = app::to_vec(r.target_rad);
+    const core::Vec6& t = r.ctl.target_rad;
     const core::Vec6 step = t - prev_target;
     for (int i = 0; i < core::kJoints; ++i) {
       bad_pos += (t(i) < m.q_min_rad(i) - 1e-12 || t(i) > m.q_max_rad(i) + 1e-12) ? 1U : 0U;
@@ -158,7 +158,7 @@ TEST_CASE("the paper's plant delay: paper-sec5 keeps every constraint at the dri
       bad_acc += std::fabs(step(i) - prev_step(i)) > Ts * Ts * m.qdd_max_rad_s2(i) * (1 + 1e-9) ? 1U : 0U;
     }
     q2_max_target = std::fmax(q2_max_target, t(1));
-    q2_max_meas = std::fmax(q2_max_meas, r.q_meas_rad[1]);
+    q2_max_meas = std::fmax(q2_max_meas, r.q_meas_rad(1));
     prev_target = t;
     prev_step = step;
   }

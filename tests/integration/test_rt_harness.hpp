@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,8 @@ namespace cms::test {
 struct RigSetup {
   std::string scenario = "paper-sec5";
   double delay_s = 0.0;
+  //! The predictor's model d^; none: the plant's delay (as `cms-ik run --drive sim --delay`).
+  std::optional<double> predictor_delay_s;
   std::uint64_t run_cycles = 0;
   app::FakeClock::Script compute_ns;  //!< per executed cycle; empty = 0
   app::FakeClock::Script latency_ns;  //!< per executed cycle; empty = 0
@@ -31,6 +34,7 @@ struct RigSetup {
 class Rig {
  public:
   explicit Rig(const RigSetup& s) : cfg(core::paper_default()) {
+    cfg.ik.predictor_delay_s = s.predictor_delay_s.value_or(s.delay_s);
     const app::Scenario* sc = app::find_scenario(s.scenario);
     q_start = sc->start_q();
     source = std::make_unique<app::ScenarioReference>(*sc, core::task_value(cfg.robot, q_start));

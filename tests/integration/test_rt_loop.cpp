@@ -24,7 +24,7 @@ namespace {
 constexpr std::int64_t kMs = 1'000'000;
 
 bool at_rest(const CycleRecord& r, double stop_speed) {
-  for (const double u : r.u_rad_s) {
+  for (const double u : r.ctl.u_rad_s) {
     if (!(std::fabs(u) < stop_speed)) return false;
   }
   return true;
@@ -34,7 +34,7 @@ bool at_rest(const CycleRecord& r, double stop_speed) {
 bool targets_within_limits(const std::vector<CycleRecord>& recs, const core::RobotModel& m) {
   for (const CycleRecord& r : recs) {
     for (int i = 0; i < core::kJoints; ++i) {
-      const double t = r.target_rad[static_cast<std::size_t>(i)];
+      const double t = r.ctl.target_rad(i);
       if (!(t >= m.q_min_rad(i) - 1e-12 && t <= m.q_max_rad(i) + 1e-12)) return false;
     }
   }
@@ -44,7 +44,7 @@ bool targets_within_limits(const std::vector<CycleRecord>& recs, const core::Rob
 //! The first record of the safe stop, or recs.size().
 std::size_t first_stop(const std::vector<CycleRecord>& recs) {
   for (std::size_t i = 0; i < recs.size(); ++i) {
-    if (recs[i].phase != LoopPhase::Running) return i;
+    if (recs[i].ctl.phase != LoopPhase::Running) return i;
   }
   return recs.size();
 }
@@ -54,7 +54,7 @@ void check_safe_stop(const std::vector<CycleRecord>& recs, const LoopOutcome& ou
   REQUIRE_FALSE(recs.empty());
   const std::size_t s = first_stop(recs);
   REQUIRE(s < recs.size());
-  for (std::size_t i = s; i < recs.size(); ++i) CHECK(recs[i].phase != LoopPhase::Running);
+  for (std::size_t i = s; i < recs.size(); ++i) CHECK(recs[i].ctl.phase != LoopPhase::Running);
   CHECK(out.stopped_at_rest);
   CHECK_FALSE(out.stop_timed_out);
   CHECK(out.drive_disabled);
@@ -68,9 +68,8 @@ void check_safe_stop(const std::vector<CycleRecord>& recs, const LoopOutcome& ou
   // The stop is the IK's: rate and acceleration limits hold in it too.
   for (std::size_t i = s; i < recs.size(); ++i) {
     for (int j = 0; j < core::kJoints; ++j) {
-      const auto sj = static_cast<std::size_t>(j);
-      CHECK(std::fabs(recs[i].u_rad_s[sj]) <= cfg.robot.qd_max_rad_s(j) * (1 + 1e-12));
-      CHECK(std::fabs(recs[i].u_rad_s[sj] - recs[i].u_prev_rad_s[sj]) <=
+      CHECK(std::fabs(recs[i].ctl.u_rad_s(j)) <= cfg.robot.qd_max_rad_s(j) * (1 + 1e-12));
+      CHECK(std::fabs(recs[i].ctl.u_rad_s(j) - recs[i].ctl.u_prev_rad_s(j)) <=
             cfg.ik.Ts_s * cfg.robot.qdd_max_rad_s2(j) * (1 + 1e-12));
     }
   }
@@ -254,10 +253,10 @@ TEST_CASE("lost measurements: NaN into the IK, the cycle brakes, the run goes on
   for (std::size_t i = 100; i < 103; ++i) {
     CAPTURE(i);
     CHECK(recs[i].meas_valid == 0x3D);
-    CHECK(std::isnan(recs[i].q_meas_rad[1]));
-    CHECK((recs[i].status & core::kMeasRejected) != 0U);
+    CHECK(std::isnan(recs[i].q_meas_rad(1)));
+    CHECK((recs[i].ctl.diag.status & core::kMeasRejected) != 0U);
   }
-  CHECK((recs[103].status & core::kMeasRejected) == 0U);
+  CHECK((recs[103].ctl.diag.status & core::kMeasRejected) == 0U);
   check_safe_stop(recs, out, rig.cfg);
 }
 

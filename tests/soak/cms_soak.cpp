@@ -142,14 +142,13 @@ struct Checker {
     }
     ++written;
     for (int i = 0; i < kJoints; ++i) {
-      const auto iu = static_cast<std::size_t>(i);
-      const double u = r.u_rad_s[iu];
-      const double q = r.target_rad[iu];
+      const double u = r.ctl.u_rad_s(i);
+      const double q = r.ctl.target_rad(i);
       if (!std::isfinite(u) || !std::isfinite(q)) {
         report(kNonFinite, r.cycle, i, u, 0.0);
         continue;
       }
-      if (r.u_prev_rad_s[iu] != u_last(i)) report(kPrevMismatch, r.cycle, i, r.u_prev_rad_s[iu], u_last(i));
+      if (r.ctl.u_prev_rad_s(i) != u_last(i)) report(kPrevMismatch, r.cycle, i, r.ctl.u_prev_rad_s(i), u_last(i));
       const double vmax = m->qd_max_rad_s(i);
       const double dmax = Ts * m->qdd_max_rad_s2(i);
       const double du = std::fabs(u - u_last(i));
@@ -165,6 +164,47 @@ struct Checker {
       if (e_pos > kRelTol) report(kPosition, r.cycle, i, q, q > 0.0 ? m->q_max_rad(i) : m->q_min_rad(i));
       u_last(i) = u;
     }
+  }
+};
+
+// ---- the same constraints on the executed motion: the plant's position p(t_k - d) --------------
+//! Position in range, and its finite differences (p_k - p_{k-1}) / Ts within qd_max and
+//! (p_k - 2 p_{k-1} + p_{k-2}) / Ts^2 within qdd_max: what the arm itself does, not what it
+//! was told. With a pure delay these are convex combinations of the commands' own steps.
+struct ExecutedChecker {
+  const cms::core::RobotModel* m = nullptr;
+  double Ts = 0.0;
+  std::array<Vec6, 2> prev{};
+  int have = 0;
+  std::array<std::uint64_t, kKinds> count{};
+  std::array<double, kKinds> max_excess{};
+  std::uint64_t samples = 0;
+
+  void check(const Vec6& p) noexcept {
+    ++samples;
+    for (int i = 0; i < kJoints; ++i) {
+      const double lim = std::fmax(std::fabs(m->q_min_rad(i)), std::fabs(m->q_max_rad(i)));
+      const double e_pos = std::fmax(p(i) - m->q_max_rad(i), m->q_min_rad(i) - p(i)) / lim;
+      max_excess[kPosition] = std::fmax(max_excess[kPosition], e_pos);
+      if (e_pos > kRelTol) ++count[kPosition];
+      if (have >= 1) {
+        const double vmax = m->qd_max_rad_s(i);
+        const double e = (std::fabs(p(i) - prev[0](i)) / Ts - vmax) / vmax;
+        max_excess[kSpeed] = std::fmax(max_excess[kSpeed], e);
+        if (e > kRelTol) ++count[kSpeed];
+      }
+      if (have >= 2) {
+        const double amax = m->qdd_max_rad_s2(i);
+        // A second difference of positions of order 1 rad carries ~1e-16 rad of rounding,
+        // 1e-12 rad/s^2 after the division: the tolerance is that, relative to Ts qdd_max.
+        const double e = (std::fabs(p(i) - 2.0 * prev[0](i) + prev[1](i)) / (Ts * Ts) - amax) / amax;
+        max_excess[kAccel] = std::fmax(max_excess[kAccel], e);
+        if (e > 1e-9) ++count[kAccel];
+      }
+    }
+    prev[1] = prev[0];
+    prev[0] = p;
+    have = std::min(have + 1, 2);
   }
 };
 
@@ -267,6 +307,10 @@ int main(int argc, char** argv) {
   Checker checker;
   checker.m = &cfg.robot;
   checker.Ts = cfg.ik.Ts_s;
+  ExecutedChecker executed_checker;
+  executed_checker.m = &cfg.robot;
+  executed_checker.Ts = cfg.ik.Ts_s;
+  std::uint64_t plant_cycle = 0;
   WorkStats work;
   StatusSeen seen;
   const std::size_t n_blocks = static_cast<std::size_t>((opt.cycles + opt.block - 1) / opt.block) + 2;  // + stop
@@ -297,6 +341,10 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       more = loop.step();
       const auto t1 = std::chrono::steady_clock::now();
+      if (drive.cycle() != plant_cycle) {  // the plant advanced one period: a new executed sample
+        plant_cycle = drive.cycle();
+        executed_checker.check(drive.plant_position_rad());
+      }
       block_pairs += check_work(core::work_counters(), executed, work);
       samples[n_samples++] = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
       ++executed;
@@ -307,7 +355,7 @@ int main(int argc, char** argv) {
         last_record_cycle = r.cycle;
         ++records;
         checker.check(r);
-        note_status(r.status, seen);
+        note_status(r.ctl.diag.status, seen);
       }
 
       if (executed % opt.rss_every == 0 || executed == warm_cycles || !more) {
@@ -350,8 +398,12 @@ int main(int argc, char** argv) {
   const test::SoakReference::Stats& rs = reference.stats();
   auto bit = [&seen](core::Status b) { return seen.bit_cycles[static_cast<std::size_t>(std::countr_zero(b))]; };
 
+  std::uint64_t exec_violations = 0;
+  for (const std::uint64_t c : executed_checker.count) exec_violations += c;
   std::vector<std::string> failed;
   if (violations != 0) failed.emplace_back("constraint violations");
+  if (exec_violations != 0) failed.emplace_back("constraint violations of the executed motion");
+  if (executed_checker.samples + 1 < checker.written) failed.emplace_back("executed motion not checked every cycle");
   if (allocations != 0) failed.emplace_back("heap allocations after start-up");
   if (!rss_ok) failed.emplace_back("RSS grew after warm-up (or was not sampled)");
   if (work.failures != 0) failed.emplace_back("per-cycle work out of its bounds");
@@ -398,6 +450,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "  violation: cycle %llu joint %d %s value %.17g bound %.17g\n",
                  static_cast<unsigned long long>(v.cycle), v.joint + 1, kKindName[v.kind], v.value, v.bound);
   }
+  std::printf("  executed motion (plant p(t_k - %.3f s), predictor d^ = %.3f s): %llu samples, violations: position "
+              "%llu, speed %llu, accel %llu; largest relative excess: position %.3g, speed %.3g, accel %.3g\n",
+              dc.delay_s, cfg.ik.predictor_delay_s, static_cast<unsigned long long>(executed_checker.samples),
+              static_cast<unsigned long long>(executed_checker.count[kPosition]),
+              static_cast<unsigned long long>(executed_checker.count[kSpeed]),
+              static_cast<unsigned long long>(executed_checker.count[kAccel]), executed_checker.max_excess[kPosition],
+              executed_checker.max_excess[kSpeed], executed_checker.max_excess[kAccel]);
   std::printf("  commands written %llu, drive protection faults %llu, stop cycles %llu (brake %llu), reason %s%s\n",
               static_cast<unsigned long long>(checker.written),
               static_cast<unsigned long long>(out.drive_stats.protection_faults),
@@ -456,6 +515,12 @@ int main(int argc, char** argv) {
     }
     std::fprintf(f, "},\n  \"max_relative_excess\": {\"position\": %.6g, \"speed\": %.6g, \"acceleration\": %.6g},\n",
                  checker.max_excess[kPosition], checker.max_excess[kSpeed], checker.max_excess[kAccel]);
+    std::fprintf(f, "  \"executed\": {\"plant_delay_s\": %.6g, \"predictor_delay_s\": %.6g, \"samples\": %llu, "
+                    "\"violations\": {\"position\": %llu, \"speed\": %llu, \"acceleration\": %llu}},\n",
+                 dc.delay_s, cfg.ik.predictor_delay_s, static_cast<unsigned long long>(executed_checker.samples),
+                 static_cast<unsigned long long>(executed_checker.count[kPosition]),
+                 static_cast<unsigned long long>(executed_checker.count[kSpeed]),
+                 static_cast<unsigned long long>(executed_checker.count[kAccel]));
     std::fprintf(f, "  \"commands_written\": %llu,\n  \"protection_faults\": %llu,\n  \"exit_reason\": \"%s\",\n"
                     "  \"stopped_at_rest\": %s,\n",
                  static_cast<unsigned long long>(checker.written),

@@ -1,5 +1,6 @@
 // Property test of the IK cycle: constraints (4) a-c hold on every cycle for >= 1000 seeded adversarial
 // references from random starts, under the pure integrator model (1); plus bit-exact determinism.
+#include "cms/core/ik_controller.hpp"
 #include "cms/core/ik_step.hpp"
 
 #include "splitmix64.hpp"
@@ -233,9 +234,15 @@ class Case {
   int burst_left_ = 0, burst_type_ = 0, burst_axis_ = 0;
 };
 
-enum Kind : std::size_t { kNonFinite, kSpeed, kAccel, kPosition, kFinalPosition, kKinds };
-constexpr std::array<const char*, kKinds> kKindName{"command not finite", "|u| > qd_max", "|du| > Ts qdd_max",
-                                                    "q_{k+1} outside [q_min, q_max]", "final q outside limits"};
+enum Kind : std::size_t {
+  kNonFinite, kSpeed, kAccel, kPosition, kFinalPosition, kExecSpeed, kExecAccel, kExecPosition, kPredictor, kKinds
+};
+constexpr std::array<const char*, kKinds> kKindName{
+    "command not finite",         "|u| > qd_max",
+    "|du| > Ts qdd_max",          "target q_{k+1} outside [q_min, q_max]",
+    "final q outside limits",     "executed |dq/dt| > qd_max",
+    "executed |d2q/dt2| > qdd_max", "executed q outside [q_min, q_max]",
+    "predictor's c != 0 with model = plant"};
 
 struct Violation {
   Kind kind;
@@ -259,14 +266,21 @@ struct Stats {
   std::size_t cycles = 0;
   std::array<std::size_t, kKinds> tolerance_used{};  // bound exceeded by rounding only (within kRelTol)
   std::array<double, kKinds> max_excess{};            // largest (value - bound) / bound seen
-  double ik_seconds = 0.0;                            // time inside ik_step alone
+  double ik_seconds = 0.0;                            // time inside the controller update alone
   std::size_t locked = 0, scaled = 0, brake_saturated = 0, ref_rejected = 0, meas_rejected = 0;
   std::size_t hard_cases = 0;  // cases whose reference was infeasible at some point
   std::array<std::size_t, 5> per_kind{};
 };
 
-//! One case: pure integrator model q_{k+1} = q_k + Ts u_k, u_{-1} = 0, q measured exactly.
-//! Appends each command to `trace` when given (determinism test).
+//! The plant: the robot's structural delay (paper Sec. II). Its targets are executed this much
+//! later, interpolated as SimDrive does (the core's delay line); the controller's predictor
+//! has the same model, so the IK still sees the undelayed loop of model (1).
+constexpr double kPlantDelay_s = 0.04;
+
+//! One case: the controller (IkController, so ik_step, its predictor and its target history)
+//! on the delayed plant, u_{-1} = 0, q measured exactly. Checks (4) a-c on the commands and the
+//! same constraints on the executed motion p(t_k - d) by finite differences. Appends each
+//! command to `trace` when given (determinism test).
 void run_case(int c, Stats& s, std::vector<double>* trace) {
   const Variant var = variant_of_case(c);
   const ControllerConfig cfg = config_of(var);
@@ -278,7 +292,13 @@ void run_case(int c, Stats& s, std::vector<double>* trace) {
 
   Vec6 q = gen.q0();
   Vec6 u_prev = Vec6::Zero();
-  IkState st;
+  REQUIRE(cfg.ik.predictor_delay_s == kPlantDelay_s);
+  cms::core::IkController controller(cfg, 1e-3);
+  const cms::core::DelaySplit plant = cms::core::split_delay(kPlantDelay_s, Ts, cms::core::kMaxPredictorDelayCycles);
+  cms::core::PredictorHistory executed;  // target_j as sent; the arm is at executed.delayed(n)
+  executed.fill(q);
+  std::uint64_t n = 0;  // targets written (the plant advances one period per target)
+  std::array<Vec6, 2> p_prev{};
   bool hard = false;
   auto report = [&](Kind kind, int k, int joint, double value, double bound, const Vec6& u, Status status) {
     ++s.count[kind];
@@ -291,12 +311,32 @@ void run_case(int c, Stats& s, std::vector<double>* trace) {
   };
 
   for (int k = 0; k < kCycles; ++k) {
-    IkInput in{q, u_prev, Vec6::Zero(), Vec6::Zero(), true};
+    // Where the arm is: in range, and its finite differences within qd_max and qdd_max.
+    const Vec6 p = executed.delayed(n, plant);
+    for (int i = 0; i < kJoints; ++i) {
+      const double lim = std::fmax(std::fabs(m.q_min_rad(i)), std::fabs(m.q_max_rad(i)));
+      if (!within(p(i), m.q_max_rad(i), lim) || !within(-p(i), -m.q_min_rad(i), lim)) {
+        report(kExecPosition, k, i, p(i), p(i) > 0 ? m.q_max_rad(i) : m.q_min_rad(i), u_prev, 0);
+      }
+      if (n >= 1) {
+        const double v = std::fabs(p(i) - p_prev[0](i)) / Ts;
+        if (!within(v, m.qd_max_rad_s(i), m.qd_max_rad_s(i))) report(kExecSpeed, k, i, v, m.qd_max_rad_s(i), u_prev, 0);
+      }
+      if (n >= 2) {
+        // A second difference of doubles of order 1 rad: ~1e-16 rad of rounding, ~1e-12 rad/s^2.
+        const double a = std::fabs(p(i) - 2.0 * p_prev[0](i) + p_prev[1](i)) / (Ts * Ts);
+        if (a > m.qdd_max_rad_s2(i) * (1.0 + 1e-9)) report(kExecAccel, k, i, a, m.qdd_max_rad_s2(i), u_prev, 0);
+      }
+    }
+    cms::core::ControllerInput in;
+    in.q_meas_rad = p;
     gen.reference(k, in.r_d, in.rd_dot, in.has_reference);
     if (gen.dropout(k)) in.q_meas_rad(k % kJoints) = (k % 2 == 0) ? kNaN : kInf;
     const auto t0 = std::chrono::steady_clock::now();
-    const IkOutput out = ik_step(cfg, in, st);
+    const cms::core::ControllerOutput out = controller.update(in);
     s.ik_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!out.started) continue;  // no full first measurement: nothing sent, the arm holds
+    if (!out.correction_rad.isZero(0.0)) report(kPredictor, k, -1, out.ferr_max_rad, 0.0, out.u_rad_s, 0);
     const Vec6& u = out.u_rad_s;
     const Status status = out.diag.status;
     if (trace != nullptr) trace->insert(trace->end(), u.data(), u.data() + kJoints);
@@ -315,7 +355,7 @@ void run_case(int c, Stats& s, std::vector<double>* trace) {
       report(kNonFinite, k, -1, 0.0, 0.0, u, status);
       break;  // the plant state is meaningless from here on
     }
-    Vec6 q_next = q + Ts * u;
+    const Vec6 q_next = out.target_rad;
     for (int i = 0; i < kJoints; ++i) {
       const double vmax = m.qd_max_rad_s(i);
       const double dmax = Ts * m.qdd_max_rad_s2(i);
@@ -336,6 +376,9 @@ void run_case(int c, Stats& s, std::vector<double>* trace) {
     }
     q = q_next;
     u_prev = u;
+    executed.set(++n, q_next);
+    p_prev[1] = p_prev[0];
+    p_prev[0] = p;
   }
   for (int i = 0; i < kJoints; ++i) {
     // The end state is checked exactly: no rounding slack.
@@ -434,7 +477,7 @@ TEST_CASE("ik_step property: constraints (4) a-c on every cycle of >= 1000 adver
   }
 
   MESSAGE("cases " << (last - first + stride - 1) / stride << " (every " << stride << ") x " << kCycles << " cycles = " << s.cycles << " cycles in " << secs
-                   << " s wall on " << kWorkers << " threads; ik_step alone "
+                   << " s wall on " << kWorkers << " threads; controller update (ik_step + predictor) "
                    << 1e6 * s.ik_seconds / static_cast<double>(s.cycles) << " us/cycle");
   MESSAGE("references: random_walk " << s.per_kind[0] << ", steps " << s.per_kind[1] << ", sinusoid "
                                      << s.per_kind[2] << ", ramp " << s.per_kind[3] << ", mixed " << s.per_kind[4]

@@ -2,7 +2,9 @@
 // The counter and Eigen's malloc guard are self-tested first, so a zero result cannot be vacuous.
 #include "alloc_counter.hpp"
 
+#include "cms/core/ik_controller.hpp"
 #include "cms/core/ik_step.hpp"
+#include "cms/core/kinematics.hpp"
 #include "cms/core/jacobi_svd.hpp"
 
 #include <Eigen/Core>
@@ -396,4 +398,45 @@ TEST_CASE("ik_step: zero heap allocations over >= 1e4 cycles of every branch") {
           << cov.scale_case[1][0] << "/" << cov.scale_case[1][1] << "/" << cov.scale_case[1][2]
           << "; locked cycles (comp off/on): " << cov.locked_cycles[0] << "/" << cov.locked_cycles[1]
           << "; eq. (10) passes: " << cov.lock_passes);
+}
+
+TEST_CASE("IkController: zero heap allocations from construction on, in every phase, with a wrong model") {
+  ControllerConfig cfg = paper_default();
+  cfg.ik.predictor_filter_s = 0.1;
+  const Vec6 q0 = paper_q0();
+  const Vec6 r0 = task_value(cfg.robot, q0);
+  std::size_t allocs = 0;
+  std::size_t cycles = 0;
+  bool stopped = false;
+  bool braked = false;
+  {
+    AllocScope scope;
+    eigen_malloc_allowed(false);
+    IkController c(cfg, 1e-3);
+    PredictorHistory executed;  // a plant of 0.052 s against the model's 0.04 s: c is not 0
+    executed.fill(q0);
+    const DelaySplit plant = split_delay(0.052, cfg.ik.Ts_s, kMaxPredictorDelayCycles);
+    for (std::uint64_t k = 0; k < 3000; ++k) {
+      ControllerInput in;
+      in.q_meas_rad = executed.delayed(k, plant);
+      if (k % 250 == 7) in.meas_valid = 0x3B;  // a joint missing now and then
+      in.r_d = r0;
+      in.r_d(0) += 0.25 * static_cast<double>(k) * cfg.ik.Ts_s;
+      in.rd_dot(0) = 0.25;
+      in.has_reference = k % 97 != 0;
+      if (k == 1500) c.request_stop();
+      if (k == 2500) c.request_brake();
+      const ControllerOutput o = c.update(in);
+      stopped = stopped || o.phase == ControlPhase::Stopping;
+      braked = braked || o.phase == ControlPhase::Braking;
+      executed.set(k + 1, o.target_rad);
+      ++cycles;
+    }
+    eigen_malloc_allowed(true);
+    allocs = scope.allocations();
+  }
+  MESSAGE("controller cycles: " << cycles << ", allocations: " << allocs);
+  CHECK(allocs == 0);
+  CHECK(stopped);
+  CHECK(braked);
 }

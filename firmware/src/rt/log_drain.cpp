@@ -33,28 +33,10 @@ void add_count(std::string& s, unsigned long x) {
   s += ',';
 }
 
-core::IkOutput ik_output(const CycleRecord& r) {
-  core::IkOutput o;
-  o.u_rad_s = to_vec(r.u_rad_s);
-  core::IkDiagnostics& d = o.diag;
-  d.r = to_vec(r.r);
-  d.r_d = to_vec(r.r_d);
-  d.sigma_P = r.sigma_P;
-  d.sigma_S = r.sigma_S;
-  d.sigma_T = r.sigma_T;
-  d.scale = r.scale;
-  d.scale_case = r.scale_case;
-  d.locked = r.locked;
-  d.lock_passes = r.lock_passes;
-  d.status = r.status;
-  return o;
-}
-
 }  // namespace
 
 std::vector<std::string> rt_log_columns() {
   std::vector<std::string> c;
-  for (int i = 1; i <= core::kJoints; ++i) c.push_back(cat("target", std::to_string(i), "_rad"));
   for (const char* n : {"wake_latency_us", "compute_us", "overrun", "skipped_periods", "drive_fault", "meas_valid_mask",
                         "ref_state", "stop_phase", "meas_predicted_mask", "bus_tx_frames", "bus_rx_frames",
                         "bus_dropped_frames", "bus_error_frames"}) {
@@ -83,12 +65,10 @@ LogDrain::LogDrain(const core::RobotModel& robot, double Ts_s, std::size_t expec
 }
 
 void LogDrain::consume(const CycleRecord& r) {
-  const core::IkOutput o = ik_output(r);
   const double wake_us = static_cast<double>(r.wake_latency_ns) * kUsPerNs;
   const double compute_us = static_cast<double>(r.compute_ns) * kUsPerNs;
   if (log_ != nullptr) {
     extra_.clear();
-    for (const double t : r.target_rad) add_field(extra_, "%.17g", t);
     add_field(extra_, "%.3f", wake_us);
     add_field(extra_, "%.3f", compute_us);
     add_count(extra_, r.skipped_periods > 0 ? 1UL : 0UL);
@@ -96,17 +76,18 @@ void LogDrain::consume(const CycleRecord& r) {
     add_count(extra_, static_cast<unsigned long>(r.drive_fault));
     add_count(extra_, r.meas_valid);
     add_count(extra_, static_cast<unsigned long>(r.ref_state));
-    add_count(extra_, static_cast<unsigned long>(r.phase));
+    add_count(extra_, static_cast<unsigned long>(r.ctl.phase));
     add_count(extra_, r.meas_predicted);
     add_count(extra_, r.bus_tx_frames);
     add_count(extra_, r.bus_rx_frames);
     add_count(extra_, r.bus_dropped_frames);
     add_count(extra_, r.bus_error_frames);
     extra_.pop_back();
-    log_->write(LogRow{r.t_s, to_vec(r.q_meas_rad), o.u_rad_s, o.diag}, extra_);
+    log_->write(LogRow{r.t_s, r.q_meas_rad, r.ctl}, extra_);
   }
-  // The constraints are checked on what the drive was sent: the targets.
-  acc_.add(r.t_s, to_vec(r.u_prev_rad_s), o, to_vec(r.target_rad), compute_us);
+  acc_.add(r.t_s, r.ctl, compute_us);
+  // Consecutive cycles only: across skipped periods the plant did not advance per period.
+  acc_.add_executed(r.q_meas_rad, r.meas_valid == core::kAllJoints && r.meas_predicted == 0 && r.skipped_periods == 0);
   wake_us_.push_back(wake_us);
   ++records_;
 }

@@ -31,6 +31,8 @@ class LogDrain {
   //! Pops and consumes everything currently in the ring; returns how many.
   std::size_t drain(LogRing& ring);
 
+  //! See SummaryAccumulator::set_measurement_resolution.
+  void set_measurement_resolution(double rad) noexcept { acc_.set_measurement_resolution(rad); }
   std::uint64_t records() const noexcept { return records_; }
   RunFigures figures() const { return acc_.finish(); }
   ComputeStats wake_latency_us() const { return sample_stats(wake_us_); }

@@ -35,16 +35,18 @@ const char* to_string(ExitReason r) noexcept {
     case ExitReason::StartTimeout: return "start_timeout";
     case ExitReason::DriveFault: return "drive_fault";
     case ExitReason::NoStartPosition: return "no_start_position";
+    case ExitReason::FollowingError: return "following_error";
   }
   return "unknown";
 }
 
-RtLoop::RtLoop(const LoopWiring& w) noexcept : w_(w) {
+RtLoop::RtLoop(const LoopWiring& w) noexcept : w_(w), ctl_(*w.controller, w.settings.stop_speed_rad_s) {
   const double Ts = w_.controller->ik.Ts_s;
   // Whole nanoseconds: deadline_k = deadline_0 + k period exactly, no drift.
   period_ns_ = std::llround(Ts * kNsPerSecond);
   stop_cycle_limit_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(w_.settings.stop_timeout_s / Ts)));
-  ik_stop_cycle_limit_ = static_cast<std::uint64_t>(std::max(1.0, std::ceil(kIkStopBudget_s / Ts)));
+  out_.following_error_window_rad = w_.controller->ik.following_error_rad;
+  out_.following_error_time_s = w_.controller->ik.following_error_time_s;
 }
 
 bool RtLoop::start() noexcept {
@@ -65,8 +67,8 @@ LoopOutcome RtLoop::run() noexcept {
 }
 
 void RtLoop::begin_stop(ExitReason why) noexcept {
-  if (phase_ != LoopPhase::Running) return;  // the first reason to stop is the one reported
-  phase_ = LoopPhase::Stopping;
+  if (ctl_.phase() != LoopPhase::Running) return;  // the first reason to stop is the one reported
+  ctl_.request_stop();
   out_.reason = why;
 }
 
@@ -80,7 +82,7 @@ bool RtLoop::step() noexcept {
   w_.clock->sleep_until_ns(deadline_ns_);
   const std::int64_t wake = w_.clock->now_ns();
 
-  if (phase_ == LoopPhase::Running) {
+  if (ctl_.phase() == LoopPhase::Running) {
     const int sig = w_.stop_signal != nullptr ? w_.stop_signal->load(std::memory_order_relaxed) : 0;
     if (sig != 0) {
       out_.signal = sig;
@@ -100,23 +102,16 @@ bool RtLoop::step() noexcept {
 
   ++out_.counters.cycles;
   out_.last_cycle = rec.cycle;
-  if (rec.phase != LoopPhase::Running && rec.written) {
+  if (rec.ctl.phase != LoopPhase::Running && rec.written) {
     ++out_.counters.stop_cycles;
-    if (rec.phase == LoopPhase::Braking) ++out_.counters.brake_cycles;
-    bool at_rest = true;
-    for (std::size_t i = 0; i < rec.u_rad_s.size(); ++i) {
-      at_rest = at_rest && std::fabs(rec.u_rad_s[i]) < w_.settings.stop_speed_rad_s;
-    }
-    rest_streak_ = at_rest ? rest_streak_ + 1 : 0;
-    if (rest_streak_ >= kRestCycles) {
+    if (rec.ctl.phase == LoopPhase::Braking) ++out_.counters.brake_cycles;
+    if (ctl_.phase() == LoopPhase::Braking) out_.braked = out_.braked || out_.reason != ExitReason::FollowingError;
+    if (rec.ctl.at_rest) {
       out_.stopped_at_rest = true;
       done_ = true;
     } else if (out_.counters.stop_cycles >= stop_cycle_limit_) {
       out_.stop_timed_out = true;  // disable anyway: a stop that does not converge must still end
       done_ = true;
-    } else if (phase_ == LoopPhase::Stopping && out_.counters.stop_cycles >= ik_stop_cycle_limit_) {
-      phase_ = LoopPhase::Braking;
-      out_.braked = true;
     }
   }
   if (!done_) advance_deadline(rec, end);
@@ -126,14 +121,13 @@ bool RtLoop::step() noexcept {
 
 void RtLoop::work(CycleRecord& rec) noexcept {
   hal::Drive& drive = *w_.drive;
-  const core::ControllerConfig& cfg = *w_.controller;
-  rec.target_rad = to_joints(target_);
+  rec.ctl.target_rad = ctl_.target();
+  rec.ctl.phase = ctl_.phase();
 
   hal::JointMeasurement m;
   if (drive.read(m) == hal::IoResult::Error) {
     rec.q_meas_rad.fill(kNaN);
     rec.drive_fault = drive.fault().code;
-    rec.phase = phase_;
     end_run(ExitReason::DriveFault);
     return;
   }
@@ -147,77 +141,49 @@ void RtLoop::work(CycleRecord& rec) noexcept {
   for (int i = 0; i < core::kJoints; ++i) {
     if (!core::has_joint(m.valid, i)) q(i) = kNaN;
   }
-  rec.q_meas_rad = to_joints(q);
+  rec.q_meas_rad = q;
   if (m.valid != core::kAllJoints) ++out_.counters.meas_invalid_cycles;
-  if (!have_target_) {
-    // CSP: target_0 is where the arm is; without a full measurement there is
-    // no target the loop could send without a jump.
-    if (m.valid != core::kAllJoints) {
-      rec.phase = phase_;
-      end_run(ExitReason::NoStartPosition);
-      return;
-    }
-    target_ = q;
-    have_target_ = true;
-    rec.target_rad = to_joints(target_);
-  }
 
-  RefSample ref;
-  if (phase_ == LoopPhase::Running) {
-    ref = w_.reference->next(rec.cycle, rec.t_s);
+  core::ControllerInput in;
+  in.q_meas_rad = q;
+  in.meas_valid = m.valid;
+  in.meas_predicted = m.predicted;
+  if (ctl_.phase() == LoopPhase::Running) {
+    const RefSample ref = w_.reference->next(rec.cycle, rec.t_s);
+    in.r_d = ref.r_d;
+    in.rd_dot = ref.rd_dot;
+    in.has_reference = ref.valid;
     const StreamState st = w_.reference->state();
     if (st == StreamState::TimedOut) begin_stop(ExitReason::StreamTimeout);
     if (st == StreamState::StartTimedOut) begin_stop(ExitReason::StartTimeout);
   }
   rec.ref_state = w_.reference->state();
-  if (phase_ != LoopPhase::Running) {
-    // Safe stop: the last reference used, at rest. The IK brings the joints
-    // there within its limits; with none used yet it holds the current pose.
-    ref.r_d = frozen_r_d_;
-    ref.rd_dot.setZero();
-    ref.valid = have_frozen_;
-  }
-  rec.phase = phase_;
 
-  // The drive is commanded to target_ (with a plant delay the measurement lags
-  // it): the position caps must hold for the targets.
-  const core::IkInput in{q, u_prev_, ref.r_d, ref.rd_dot, ref.valid, true, target_};
-  core::IkOutput o = core::ik_step(cfg, in, ik_state_);
-  if (phase_ == LoopPhase::Braking) {
-    // The IK still runs for the diagnostics of the pose; the command is the brake.
-    const core::JointBox box = core::velocity_box(cfg.robot, cfg.ik.Ts_s, u_prev_);
-    o.u_rad_s = core::Vec6::Zero().cwiseMax(box.lo).cwiseMin(box.hi);
+  const core::Vec6 held = ctl_.target();
+  rec.ctl = ctl_.update(in);
+  if (!rec.ctl.started) {
+    // CSP: target_0 is where the arm is; without a full measurement there is
+    // no target the loop could send without a jump.
+    end_run(ExitReason::NoStartPosition);
+    return;
   }
-  const core::IkDiagnostics& d = o.diag;
-  if (phase_ == LoopPhase::Running && (d.status & core::kMeasRejected) == 0U) {
-    frozen_r_d_ = d.r_d;  // without a measurement d.r_d may be a never-set default
-    have_frozen_ = true;
+  if (rec.ctl.following_fault) {
+    // A drive that does not follow is a fault, not something to chase: the controller
+    // brakes from this cycle on, and this is the reason reported whatever came before.
+    out_.reason = ExitReason::FollowingError;
+    out_.following_error_joint = ctl_.following_fault_joint();
   }
-  rec.u_prev_rad_s = to_joints(u_prev_);
-  rec.u_rad_s = to_joints(o.u_rad_s);
-  rec.r_d = to_joints(d.r_d);
-  rec.r = to_joints(d.r);
-  rec.sigma_P = d.sigma_P;
-  rec.sigma_S = d.sigma_S;
-  rec.sigma_T = d.sigma_T;
-  rec.scale = d.scale;
-  rec.scale_case = d.scale_case;
-  rec.locked = d.locked;
-  rec.lock_passes = d.lock_passes;
-  rec.status = d.status;
-
-  // target_{k+1} = target_k + Ts u_k: with no delay the drive reproduces the
-  // integrator (1) exactly, and increments never accumulate in the drive.
-  const core::Vec6 next = target_ + cfg.ik.Ts_s * o.u_rad_s;
-  if (drive.write(next) != hal::IoResult::Ok) {
+  if (rec.ctl.ferr_max_rad > out_.max_following_error_rad) {
+    out_.max_following_error_rad = rec.ctl.ferr_max_rad;
+    out_.max_following_error_joint = rec.ctl.ferr_joint;
+  }
+  if (drive.write(rec.ctl.target_rad) != hal::IoResult::Ok) {
     rec.drive_fault = drive.fault().code;
+    rec.ctl.target_rad = held;  // nothing was sent: the drive keeps the last target
     end_run(ExitReason::DriveFault);
     return;
   }
   rec.written = true;
-  rec.target_rad = to_joints(next);
-  target_ = next;
-  u_prev_ = o.u_rad_s;
 }
 
 void RtLoop::advance_deadline(CycleRecord& rec, std::int64_t now_ns) noexcept {

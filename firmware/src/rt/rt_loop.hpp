@@ -7,7 +7,7 @@
 #include "rt/cycle_reference.hpp"
 #include "rt/loop_clock.hpp"
 
-#include "cms/core/ik_step.hpp"
+#include "cms/core/ik_controller.hpp"
 #include "cms/hal/drive.hpp"
 
 #include <atomic>
@@ -15,14 +15,8 @@
 
 namespace cms::app {
 
-//! How long the IK's own stop may take before the joint brake takes over. A
-//! settling IK stop needs the longest braking time qd_max/qdd_max (2.3 s for the
-//! paper's A4) plus a few CLIK time constants 1/K; beyond that it is not settling.
-inline constexpr double kIkStopBudget_s = 3.0;
-//! The stop is complete after this many consecutive cycles below the stop speed:
-//! one such cycle may be a zero crossing of a command still swinging, and the
-//! arm itself follows the command only after the plant delay (a few periods).
-inline constexpr int kRestCycles = 5;
+using core::kIkStopBudget_s;
+using core::kRestCycles;
 
 enum class ExitReason : std::uint8_t {
   Completed = 0,     //!< the run's duration is over (brought to rest first)
@@ -32,6 +26,7 @@ enum class ExitReason : std::uint8_t {
   StartTimeout = 4,  //!< the reference stream never started
   DriveFault = 5,    //!< the drive refused: no further writes
   NoStartPosition = 6, //!< the first read did not measure every joint: nothing was sent
+  FollowingError = 7,  //!< a joint did not follow its targets (window and time of the config): braked to rest
 };
 
 //! Short stable name ("completed", "signal", ...).
@@ -58,6 +53,11 @@ struct LoopOutcome {
   std::uint64_t last_cycle = 0;   //!< nominal index of the last cycle executed
   StreamState final_stream_state = StreamState::Streaming;
   LoopCounters counters;
+  int following_error_joint = 0;  //!< 1-based joint of ExitReason::FollowingError
+  double following_error_window_rad = 0.0;  //!< the configured window and time, for the message
+  double following_error_time_s = 0.0;
+  double max_following_error_rad = 0.0;  //!< max |c_k| over the run (0 without a predictor)
+  int max_following_error_joint = 0;
   hal::DriveFaultInfo fault;      //!< the drive's latched fault (code None when healthy)
   hal::DriveStats drive_stats;
 };
@@ -81,12 +81,10 @@ struct LoopWiring {
 //! indices are never executed (no record, a gap in t_s), the record of the late
 //! cycle carries overrun = 1 and how many periods were skipped, and the next
 //! executed cycle samples the reference at its own t_k (no catching up).
-//! Safe stop: first the IK itself with the reference frozen at the last r_d used
-//! and rd_dot = 0. If that has not brought every |u| below the stop speed within
-//! kIkStopBudget_s (a reference out of reach, or an oscillation with the plant
-//! delay, can keep the IK moving), every joint brakes at qdd_max instead, which
-//! from any command the IK produced ends inside the limits (the stop law's caps
-//! leave room for full braking). Then the drive is disabled.
+//! The cycle itself (predictor, IK, stop phases, the next target) is core::IkController's;
+//! the loop does the I/O around it. Safe stop: the controller's Stopping phase (the IK
+//! with the reference frozen), then its Braking phase if that does not settle within
+//! kIkStopBudget_s; a following error brakes at once. Then the drive is disabled.
 class RtLoop {
  public:
   explicit RtLoop(const LoopWiring& w) noexcept;
@@ -101,7 +99,7 @@ class RtLoop {
   LoopOutcome run() noexcept;
 
   const LoopCounters& counters() const noexcept { return out_.counters; }
-  LoopPhase phase() const noexcept { return phase_; }
+  LoopPhase phase() const noexcept { return ctl_.phase(); }
 
  private:
   void begin_stop(ExitReason why) noexcept;
@@ -114,19 +112,11 @@ class RtLoop {
   LoopWiring w_;
   std::int64_t period_ns_ = 0;
   std::uint64_t stop_cycle_limit_ = 0;
-  std::uint64_t ik_stop_cycle_limit_ = 0;
   std::int64_t deadline_ns_ = 0;
   std::uint64_t k_ = 0;
   std::uint64_t consecutive_overruns_ = 0;
-  int rest_streak_ = 0;  //!< consecutive stop cycles with every |u| below the stop speed
-  LoopPhase phase_ = LoopPhase::Running;
   bool done_ = false;
-  bool have_target_ = false;
-  core::Vec6 target_ = core::Vec6::Zero();
-  core::Vec6 u_prev_ = core::Vec6::Zero();
-  core::Vec6 frozen_r_d_ = core::Vec6::Zero();
-  bool have_frozen_ = false;
-  core::IkState ik_state_;
+  core::IkController ctl_;
   LoopOutcome out_;
 };
 

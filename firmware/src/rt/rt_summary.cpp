@@ -7,9 +7,11 @@
 #include "rt/stop_signal.hpp"
 #include "text_cat.hpp"
 
+#include "cms/core/robot_model.hpp"
 #include "cms/hal/drive.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 namespace cms::app {
 namespace {
@@ -68,6 +70,15 @@ std::string exit_reason_text(const LoopOutcome& o, int max_consecutive_overruns)
     case ExitReason::NoStartPosition:
       s = "no_start_position: the drive's first measurement did not cover every joint";
       break;
+    case ExitReason::FollowingError:
+      {
+        char window[96];
+        std::snprintf(window, sizeof window, "%.3g deg for %.3g s", core::rad2deg(o.following_error_window_rad),
+                      o.following_error_time_s);
+        s = cat("following_error: joint A", std::to_string(o.following_error_joint),
+                " did not follow its targets (|measured - the predictor's replay| > ", window, "); braked to rest");
+      }
+      break;
     default:
       s = to_string(o.reason);
       break;
@@ -87,7 +98,8 @@ int exit_code_for(const LoopOutcome& o) {
     case ExitReason::StartTimeout: return kExitStartTimeout;
     case ExitReason::DriveFault:
       return o.fault.code == hal::DriveFault::StartupFailed ? kExitDriveStartup : kExitDriveFault;
-    case ExitReason::NoStartPosition: return kExitDriveFault;
+    case ExitReason::NoStartPosition:
+    case ExitReason::FollowingError: return kExitDriveFault;
   }
   return kExitRunFailed;
 }

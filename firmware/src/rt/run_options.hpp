@@ -16,6 +16,7 @@ struct RunOptions {
   std::optional<std::string> udp;        //!< --udp [ADDR:]PORT: the live stream (reference-stream.md)
   std::optional<double> duration_s;      //!< none: the source's default (a scenario's, a file's end + tail)
   std::optional<double> delay_s;         //!< SimDrive plant delay; none: AppConfig's
+  std::optional<double> predictor_delay_s;  //!< the predictor's d^; none: --delay if given, else AppConfig's
   std::string log_file = "cms-ik-run-log.csv";
   std::string summary_file = "cms-ik-run-summary.json";
   bool realtime = false;

@@ -17,10 +17,12 @@
 #include "cms/hal/canopen/can_drive.hpp"
 #include "cms/hal/sim_drive.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <memory>
 
 namespace cms::app {
@@ -54,6 +56,12 @@ Outcome<AppConfig> config_from(const RunOptions& o) {
   AppConfig cfg = loaded.value();
   if (!o.compensation) cfg.controller.ik.compensate_locked = false;
   if (o.delay_s) cfg.sim_drive.delay_s = *o.delay_s;
+  // The simulated plant's delay is known exactly: the model follows an explicit --delay.
+  if (o.predictor_delay_s) {
+    cfg.controller.ik.predictor_delay_s = *o.predictor_delay_s;
+  } else if (o.delay_s) {
+    cfg.controller.ik.predictor_delay_s = *o.delay_s;
+  }
   if (o.priority) cfg.loop.rt_priority = *o.priority;
   if (o.cpu) cfg.loop.cpu = *o.cpu;
   if (o.max_overruns) cfg.loop.max_consecutive_overruns = *o.max_overruns;
@@ -73,6 +81,8 @@ std::string outcome_message(const LoopOutcome& out, const std::string& reason) {
       }
       return cat("cms-ik run: drive fault, no further targets sent, drive disabled: ", hal::to_string(out.fault.code),
                  ": ", out.fault.reason.data());
+    case ExitReason::FollowingError:
+      return cat("cms-ik run: drive fault: ", reason, ", drive disabled");
     default:
       return cat("cms-ik run: stopped: ", reason);
   }
@@ -205,6 +215,11 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
   const auto stop_reserve = static_cast<std::uint64_t>(std::ceil(cfg.loop.stop_timeout_s / ctl.ik.Ts_s));
   const std::size_t expected = run_cycles > 0 ? static_cast<std::size_t>(run_cycles + stop_reserve) : kOpenEndedReserve;
   LogDrain drain(ctl.robot, ctl.ik.Ts_s, expected, &log);
+  double resolution = dc.quantum_rad;
+  if (can) {
+    for (const double cpr : cfg.can_drive.counts_per_rad) resolution = std::max(resolution, 1.0 / cpr);
+  }
+  drain.set_measurement_resolution(resolution);
   LogWriterThread writer(*ring, drain, realtime ? cfg.loop.cpu : -1);
   StopSignalScope signals;
   LoopWiring wiring;
@@ -253,6 +268,8 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
   info.scaling = ctl.ik.scaling;
   info.Ts_s = ctl.ik.Ts_s;
   info.q_start_rad = ref.q_start_rad;
+  info.plant_delay_s = can ? std::numeric_limits<double>::quiet_NaN() : dc.delay_s;
+  info.predictor_delay_s = ctl.ik.predictor_delay_s;
   info.log_file = o.log_file;
   info.summary_file = o.summary_file;
   RunSummary summary{info, drain.figures(), rt_summary_fields(rep)};

@@ -17,7 +17,7 @@ struct IkInput {
   Vec6 u_prev_rad_s;     //!< command sent at t_{k-1} (0 before the first cycle)
   Vec6 r_d;              //!< reference [R m, alpha rad, z m, roll, pitch, yaw rad]
   Vec6 rd_dot;           //!< reference rate, same order, per second
-  bool has_reference;    //!< false: no sample available this cycle (hold the last one)
+  bool has_reference = false;  //!< false: no sample available this cycle (hold the last one)
   //! Position the drive is commanded to (its last target). With a plant delay
   //! the measurement lags it, and the joint limits must hold for the targets:
   //! the position caps are evaluated here. Unset: the measurement is used

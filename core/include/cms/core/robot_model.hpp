@@ -45,6 +45,21 @@ struct IkParams {
   double stop_margin_rad = 0.0;  //!< last-moment stop: margin delta before the limit
   double R_min_m = 0.0;          //!< below this radius T(xi) uses R_min (alpha undefined at 0)
   double cos_pitch_min = 0.0;    //!< below this |cos(theta)| E(eta)^-1 uses it (gimbal lock)
+  //! Smith predictor: the delay model d^ between a target and its execution (the
+  //! robot's 0.04 s, paper Sec. II); 0 switches the predictor off (the IK then runs on
+  //! the measured q, and the following-error supervision, which needs the model, is off).
+  double predictor_delay_s = 0.0;
+  //! Time constant of the first-order low-pass on the model mismatch c before it enters q^
+  //! (the filtered Smith predictor of Normey-Rico and Camacho): a wrong d^ makes c follow
+  //! -(d - d^) q_dot, which the IK would otherwise read as a position error and chase;
+  //! a true offset still passes at low frequency. 0 = no filter.
+  double predictor_filter_s = 0.0;
+  //! Following-error window (CiA 402 0x6065/0x6066 style): a joint whose measured
+  //! position differs from the model's replay by more than following_error_rad for
+  //! following_error_time_s stops the run. The model mismatch c fed to the IK is
+  //! bounded by the window too.
+  double following_error_rad = 0.0;
+  double following_error_time_s = 0.0;
 };
 
 struct ControllerConfig {

@@ -15,7 +15,11 @@ namespace cms::core {
 template <class T, std::size_t Capacity>
 class SpscRing {
   static_assert(Capacity >= 2 && (Capacity & (Capacity - 1)) == 0, "capacity must be a power of two");
-  static_assert(std::is_trivially_copyable_v<T>, "records are copied in and out with plain stores");
+  // Copied in and out by assignment inside the cycle, which must neither allocate nor
+  // throw: a type that owns memory has a destructor to free it, so a trivially
+  // destructible one copies by plain stores (Eigen's fixed-size vectors are such types).
+  static_assert(std::is_copy_assignable_v<T> && std::is_trivially_destructible_v<T>,
+                "records are copied in and out by plain assignment and own no memory");
   static_assert(std::atomic<std::size_t>::is_always_lock_free, "a ring that may lock is no use to an RT thread");
 
  public:

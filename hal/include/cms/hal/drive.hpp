@@ -1,5 +1,5 @@
 // The drive interface: the only thing the control loop talks to for joint I/O.
-// SimDrive implements it today; the CAN CiA 402 drive plugs in behind it later.
+// SimDrive (in process) and CanDrive (CiA 402 over SocketCAN) implement it.
 #pragma once
 
 #include "cms/core/types.hpp"

@@ -2,6 +2,7 @@
 // (delayed, interpolated execution of targets, drive-side protection, fault injection).
 #pragma once
 
+#include "cms/core/delay_line.hpp"
 #include "cms/core/robot_model.hpp"
 #include "cms/hal/drive.hpp"
 
@@ -15,7 +16,8 @@ namespace cms::hal {
 //! allocates; a delay of up to kSimMaxDelayCycles periods fits (the measurement
 //! interpolates between two stored targets, and the newest is needed too).
 inline constexpr std::size_t kSimTargetHistory = 128;
-inline constexpr std::size_t kSimMaxDelayCycles = kSimTargetHistory - 2;
+using SimTargetHistory = core::TargetHistory<kSimTargetHistory>;
+inline constexpr std::size_t kSimMaxDelayCycles = SimTargetHistory::kMaxDelayCycles;
 
 //! The drive-side limits it protects (the robot's own, not the IK's margins).
 struct SimDriveLimits {
@@ -33,6 +35,12 @@ struct SimDriveConfig {
   std::int64_t missing_from_cycle = -1;         //!< first cycle of lost measurements; < 0 = none
   std::int64_t missing_count = 0;               //!< how many cycles are lost
   core::JointMask missing_mask = core::kAllJoints;  //!< which joints are lost then
+  //! Following-fault injection: from cycle lag_from_cycle on, joint lag_joint (1..6; 0 =
+  //! none) follows its delayed target only through a first-order lag of time constant
+  //! lag_time_constant_s (0 = stuck where it is): a drive that does not keep up.
+  int lag_joint = 0;
+  std::int64_t lag_from_cycle = -1;
+  double lag_time_constant_s = 0.0;
   //! Slack on the position and step checks, so a target the IK put exactly on a
   //! limit is not refused for one ulp of rounding.
   double protection_tolerance_rad = 1e-9;
@@ -68,8 +76,8 @@ class SimDrive final : public Drive {
   void disable() noexcept override;
   DriveStats stats() const noexcept override { return stats_; }
 
-  //! Where the arm actually is now, p(t_k - delay), before quantisation
-  //! (test and log access; the loop only sees read()).
+  //! Where the arm actually is now, p(t_k - delay) (the lagging joint where the fault
+  //! injection holds it), before quantisation (test and log access; the loop only sees read()).
   core::Vec6 plant_position_rad() const noexcept;
   //! The current cycle k.
   std::uint64_t cycle() const noexcept { return cycle_; }
@@ -77,8 +85,9 @@ class SimDrive final : public Drive {
  private:
   enum class State : std::uint8_t { Off, Enabled, Disabled, Faulted };
 
-  const core::Vec6& target(std::uint64_t j) const noexcept;
   core::Vec6 plant_at(std::uint64_t k) const noexcept;
+  bool lagging(std::uint64_t k) const noexcept;
+  void advance_lag() noexcept;
   core::Vec6 quantised(const core::Vec6& q) const noexcept;
   bool in_missing_window(std::uint64_t k) const noexcept;
   bool check_injected() noexcept;
@@ -87,12 +96,13 @@ class SimDrive final : public Drive {
   void hold_here() noexcept;
 
   SimDriveConfig cfg_;
-  std::uint64_t delay_whole_ = 0;  //!< floor(delay / Ts)
-  double delay_frac_ = 0.0;        //!< delay / Ts - floor, in [0, 1); 0 = on a sample
+  core::DelaySplit delay_{};       //!< the delay in periods (whole + fraction)
   State state_ = State::Off;
   std::uint64_t cycle_ = 0;
-  std::array<core::Vec6, kSimTargetHistory> targets_{};  //!< target_j at j % capacity
+  SimTargetHistory targets_{};  //!< target_j, and p(t_k - delay) read from them
   core::Vec6 held_rad_ = core::Vec6::Zero();  //!< frozen plant while disabled or faulted
+  double lag_rad_ = 0.0;      //!< position of the lagging joint (fault injection)
+  double lag_gain_ = 0.0;     //!< 1 - exp(-Ts / tau): its per-cycle step toward the target
   DriveFaultInfo fault_{};
   DriveStats stats_{};
 };
