@@ -2,6 +2,7 @@
 // sends them, and optionally joints reported at their last target where a CAN run predicted.
 #pragma once
 
+#include "cms/hal/canopen/can_drive.hpp"
 #include "cms/hal/drive.hpp"
 #include "cms/hal/sim_drive.hpp"
 
@@ -18,7 +19,9 @@ class CountsDrive final : public hal::Drive {
  public:
   CountsDrive(const hal::SimDriveConfig& c, double counts_per_rad,
               const std::vector<core::JointMask>* predicted = nullptr)
-      : sim_(c), counts_per_rad_(counts_per_rad), predicted_(predicted) {}
+      : sim_(c), limits_(c.limits), counts_per_rad_(counts_per_rad), predicted_(predicted) {
+    units_.counts_per_rad = counts_per_rad;
+  }
 
   hal::IoResult enable() noexcept override { return sim_.enable(); }
   hal::IoResult read(hal::JointMeasurement& out) noexcept override {
@@ -39,7 +42,11 @@ class CountsDrive final : public hal::Drive {
     if (counts_per_rad_ <= 0.0) return sim_.write(t);
     core::Vec6 wire;
     for (int i = 0; i < core::kJoints; ++i) {
-      wire(i) = static_cast<double>(std::llround(t(i) * counts_per_rad_)) / counts_per_rad_;
+      std::int32_t c = 0;  // CanDrive's own rounding: nearest, inward at a limit
+      if (!hal::canopen::target_to_counts(units_, t(i), limits_.q_min_rad(i), limits_.q_max_rad(i), c)) {
+        return sim_.write(t);  // beyond int32 counts: no robot position; the plant sees it as sent
+      }
+      wire(i) = hal::canopen::counts_to_rad(units_, c);
     }
     return sim_.write(wire);
   }
@@ -50,6 +57,8 @@ class CountsDrive final : public hal::Drive {
 
  private:
   hal::SimDrive sim_;
+  hal::SimDriveLimits limits_;
+  hal::canopen::JointUnits units_{};
   double counts_per_rad_;  //!< 0: targets go to the plant unrounded
   const std::vector<core::JointMask>* predicted_;
   std::size_t reads_ = 0;

@@ -328,6 +328,121 @@ TEST_CASE("units: sign, zero offset and counts per rad, rounding to the nearest 
   CHECK(got[1] == "202#0F00" + le32(want));
 }
 
+namespace {
+
+//! Round to nearest, the conversion of every target away from the limits.
+std::int32_t nearest_counts(const JointUnits& u, double q) {
+  return static_cast<std::int32_t>(
+      std::llround(static_cast<double>(u.zero_offset_counts) + u.sign * q * u.counts_per_rad));
+}
+
+//! The protocol's q_rad = sign (counts - zero_offset) / counts_per_rad.
+double rad_of(const JointUnits& u, std::int32_t c) {
+  return u.sign * static_cast<double>(static_cast<std::int64_t>(c) - u.zero_offset_counts) / u.counts_per_rad;
+}
+
+//! The target counts of the RPDO1 to `node` in the trace since `from`.
+std::int32_t sent_target(const LoopbackMedium& m, std::size_t from, std::uint8_t node) {
+  const auto& t = m.trace();
+  for (std::size_t i = from; i < t.size(); ++i) {
+    Pdo1 p;
+    if (t[i].port == 0 && decode_rpdo1(t[i].frame, p) && p.node == node) return p.position_counts;
+  }
+  FAIL("no RPDO1 to node " << static_cast<unsigned>(node));
+  return 0;
+}
+
+}  // namespace
+
+TEST_CASE("units: a target on a limit is sent as a count inside it; inside the range, round to nearest") {
+  // A2 in [-42.5, -42] deg: at 1e6 counts/rad the nearest count of either limit lies beyond
+  // it (-733038.286 -> -733038 is 0.29 urad above -42 deg, -741764.932 -> -741765 below -42.5).
+  JointUnits u;
+  SUBCASE("sign +1, no offset") { u = JointUnits{1, 0, 1e6}; }
+  SUBCASE("sign -1, no offset") { u = JointUnits{-1, 0, 1e6}; }
+  SUBCASE("sign +1, offset") { u = JointUnits{1, 123'456, 1e6}; }
+  SUBCASE("sign -1, offset") { u = JointUnits{-1, -98'765, 1e6}; }
+  CAPTURE(u.sign);
+  CAPTURE(u.zero_offset_counts);
+  CanDriveConfig c = config();
+  c.units[1] = u;
+  const double lo = core::deg2rad(-42.5);
+  const double hi = core::deg2rad(-42.0);
+  c.limits.q_min_rad(1) = lo;
+  c.limits.q_max_rad(1) = hi;
+  FakeDriveScript s = script();
+  s.start_counts[1] = nearest_counts(u, core::deg2rad(-42.25));
+  Rig rig(s, c);
+  rig.start();
+
+  // Each target is a legal step (0.5 deg < Ts qd_max = 0.68 deg) from the one before.
+  const auto send = [&rig](double q) {
+    JointMeasurement m;
+    REQUIRE(rig.read(m) == IoResult::Ok);
+    Vec6 t = rig.target;
+    t(1) = q;
+    const std::size_t from = rig.medium.trace().size();
+    REQUIRE(rig.write(t) == IoResult::Ok);
+    return sent_target(rig.medium, from, 2);
+  };
+  const std::int32_t at_max = send(hi);
+  CHECK(nearest_counts(u, hi) != at_max);  // the case of the report: the nearest is beyond
+  CHECK(at_max == nearest_counts(u, hi) - u.sign);
+  CHECK(rad_of(u, at_max) <= hi);
+  CHECK(rad_of(u, at_max) >= lo);
+
+  const std::int32_t at_min = send(lo);
+  CHECK(nearest_counts(u, lo) != at_min);
+  CHECK(at_min == nearest_counts(u, lo) + u.sign);
+  CHECK(rad_of(u, at_min) >= lo);
+  CHECK(rad_of(u, at_min) <= hi);
+
+  // Well inside: round to nearest, 0.7 of a count rounds away from the truncation.
+  const double inside = core::deg2rad(-42.25) + 0.7e-6 * u.sign;
+  CHECK(send(inside) == nearest_counts(u, inside));
+  // Half a count inside the limit rounds inward by itself: unchanged.
+  const double near_max = (std::floor(hi * 1e6) + 0.4) / 1e6;
+  CHECK(send(near_max) == nearest_counts(u, near_max));
+  CHECK_FALSE(rig.drive.faulted());
+}
+
+TEST_CASE("units: with 2^18 counts per turn the robot's own A2 limits are never overstepped") {
+  // 41721.5 counts/rad, sign -1, an offset: the nearest count of -42 deg and of -128 deg
+  // both lie beyond the limit, and targets a fraction of a count inside it round either way.
+  const JointUnits u{-1, 5'000, 262144.0 / (2.0 * 3.141592653589793)};
+  CanDriveConfig c = config();
+  c.units[1] = u;
+  FakeDriveScript s = script();
+  s.start_counts[1] = nearest_counts(u, core::paper_q0()(1));
+  Rig rig(s, c);
+  rig.start();
+  const double lo = kCfg.robot.q_min_rad(1);
+  const double hi = kCfg.robot.q_max_rad(1);
+  const double step = 0.9 * kTs * kCfg.robot.qd_max_rad_s(1);
+  int moved = 0;
+  // Up to q_max (about 80 cycles), down to q_min (about 140), and at each limit for
+  // 20 cycles: on it, and 0.13 counts further inside per cycle.
+  for (int k = 0; k < 300; ++k) {
+    JointMeasurement m;
+    REQUIRE(rig.read(m) == IoResult::Ok);
+    Vec6 t = rig.target;
+    if (k < 100) t(1) = std::min(hi, t(1) + step);
+    if (k >= 80 && k < 100) t(1) = hi - (k % 7) * 0.13 / u.counts_per_rad;
+    if (k >= 100) t(1) = std::max(lo, t(1) - step);
+    if (k >= 280) t(1) = lo + (k % 7) * 0.13 / u.counts_per_rad;
+    const std::size_t from = rig.medium.trace().size();
+    REQUIRE(rig.write(t) == IoResult::Ok);
+    const std::int32_t sent = sent_target(rig.medium, from, 2);
+    CAPTURE(k);
+    CHECK(rad_of(u, sent) <= hi);
+    CHECK(rad_of(u, sent) >= lo);
+    CHECK(std::abs(sent - nearest_counts(u, t(1))) <= 1);
+    if (sent != nearest_counts(u, t(1))) ++moved;
+  }
+  CHECK(moved >= 4);  // both limits, on them and just inside
+  CHECK_FALSE(rig.drive.faulted());
+}
+
 TEST_CASE("start-up failures name the node and the step; nothing moves") {
   const auto nothing_moved = [](const Rig& rig) {
     for (const auto& s : rig.medium.trace()) {

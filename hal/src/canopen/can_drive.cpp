@@ -125,14 +125,12 @@ bool CanDrive::node_index(std::uint8_t node, std::size_t& i) const noexcept {
   return true;
 }
 
-double CanDrive::counts_to_rad(std::size_t i, std::int32_t counts) const noexcept {
-  const JointUnits& u = cfg_.units[i];
+double counts_to_rad(const JointUnits& u, std::int32_t counts) noexcept {
   return static_cast<double>(u.sign) * static_cast<double>(static_cast<std::int64_t>(counts) - u.zero_offset_counts) /
          u.counts_per_rad;
 }
 
-bool CanDrive::rad_to_counts(std::size_t i, double q, std::int32_t& counts) const noexcept {
-  const JointUnits& u = cfg_.units[i];
+bool rad_to_counts(const JointUnits& u, double q, std::int32_t& counts) noexcept {
   const double c = std::round(static_cast<double>(u.zero_offset_counts) + static_cast<double>(u.sign) * q * u.counts_per_rad);
   if (!(c >= static_cast<double>(std::numeric_limits<std::int32_t>::min()) &&
         c <= static_cast<double>(std::numeric_limits<std::int32_t>::max()))) {
@@ -140,6 +138,34 @@ bool CanDrive::rad_to_counts(std::size_t i, double q, std::int32_t& counts) cons
   }
   counts = static_cast<std::int32_t>(c);
   return true;
+}
+
+bool target_to_counts(const JointUnits& u, double q, double lo, double hi, std::int32_t& counts) noexcept {
+  if (!rad_to_counts(u, q, counts)) return false;
+  // The nearest count may lie up to half a count beyond a limit the target is on (A2 at
+  // -42 deg: -733038 counts is 0.29 urad beyond); the drive must never be sent that. A
+  // target beyond the limit (within the tolerance check_target allows) is left as it is.
+  if (!(q >= lo && q <= hi)) return true;
+  const double back = counts_to_rad(u, counts);
+  if (back >= lo && back <= hi) return true;
+  // q grows with counts for sign +1 and shrinks for -1: inward from q_max is -sign counts.
+  const std::int64_t inward = back > hi ? -u.sign : u.sign;
+  const std::int64_t c = static_cast<std::int64_t>(counts) + inward;
+  if (c < std::numeric_limits<std::int32_t>::min() || c > std::numeric_limits<std::int32_t>::max()) return true;
+  const auto moved = static_cast<std::int32_t>(c);
+  // A range narrower than a count may hold no count at all: then the nearest stays.
+  const double moved_back = counts_to_rad(u, moved);
+  if (moved_back >= lo && moved_back <= hi) counts = moved;
+  return true;
+}
+
+double CanDrive::counts_to_rad(std::size_t i, std::int32_t counts) const noexcept {
+  return canopen::counts_to_rad(cfg_.units[i], counts);
+}
+
+bool CanDrive::target_to_counts(std::size_t i, double q, std::int32_t& counts) const noexcept {
+  const int j = static_cast<int>(i);
+  return canopen::target_to_counts(cfg_.units[i], q, cfg_.limits.q_min_rad(j), cfg_.limits.q_max_rad(j), counts);
 }
 
 // NOLINTNEXTLINE(cert-dcl50-cpp): printf-style on purpose (format attribute in can_drive.hpp), see detail::say()
@@ -477,7 +503,7 @@ bool CanDrive::check_target(const core::Vec6& t) noexcept {
   }
   for (std::size_t i = 0; i < kNodes; ++i) {
     std::int32_t c = 0;
-    if (!rad_to_counts(i, t(static_cast<int>(i)), c)) {
+    if (!target_to_counts(i, t(static_cast<int>(i)), c)) {
       latch(DriveFault::TargetBeyondLimit, node_id(i), "joint %d: target %.2f deg is outside the int32 counts range at cycle %" PRIu64,
             static_cast<int>(i) + 1, core::rad2deg(t(static_cast<int>(i))), cycle_);
       return false;
@@ -500,7 +526,7 @@ IoResult CanDrive::write(const core::Vec6& target_q_rad) noexcept {
   std::array<IoResult, kNodes> results{};
   for (std::size_t i = 0; i < kNodes; ++i) {
     std::int32_t c = 0;
-    rad_to_counts(i, target_q_rad(static_cast<int>(i)), c);  // in range: check_target
+    target_to_counts(i, target_q_rad(static_cast<int>(i)), c);  // in range: check_target
     nodes_[i].target_counts = c;
     frames[i] = encode_rpdo1(node_id(i), kCwEnableOperation, c);
   }

@@ -21,6 +21,16 @@ struct JointUnits {
   double counts_per_rad = 1'000'000.0;
 };
 
+//! q_rad = sign (counts - zero_offset) / counts_per_rad.
+double counts_to_rad(const JointUnits& u, std::int32_t counts) noexcept;
+//! Round to nearest. False if the position is outside int32 in counts.
+bool rad_to_counts(const JointUnits& u, double q_rad, std::int32_t& counts) noexcept;
+//! A target's counts: rad_to_counts, but a target inside [q_min, q_max] whose nearest count
+//! lies beyond the limit goes one count inward, so what the drive is sent never lies beyond
+//! a limit. False as rad_to_counts.
+bool target_to_counts(const JointUnits& u, double q_rad, double q_min_rad, double q_max_rad,
+                      std::int32_t& counts) noexcept;
+
 struct CanDriveConfig {
   double Ts_s = 0.012;                 //!< SYNC period (= the loop's Ts)
   std::uint8_t node_base = 1;          //!< joint i (0-based) is node node_base + i
@@ -139,8 +149,7 @@ class CanDrive final : public Drive {
   std::uint8_t node_id(std::size_t i) const noexcept { return static_cast<std::uint8_t>(cfg_.node_base + i); }
   bool node_index(std::uint8_t node, std::size_t& i) const noexcept;
   double counts_to_rad(std::size_t i, std::int32_t counts) const noexcept;
-  //! False if the position is outside int32 in counts.
-  bool rad_to_counts(std::size_t i, double q_rad, std::int32_t& counts) const noexcept;
+  bool target_to_counts(std::size_t i, double q_rad, std::int32_t& counts) const noexcept;
 
   __attribute__((format(printf, 4, 5)))
   void latch(DriveFault code, std::uint8_t node, const char* fmt, ...) noexcept;
