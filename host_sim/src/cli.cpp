@@ -32,7 +32,7 @@ constexpr Spec kSpecs[] = {
     {"--quiet", false, false},         {"--help", false, false},       {"--priority", true, false},
     {"--sync-watchdog-periods", true, false}, {"--stop-tpdo", true, true}, {"--max-drop-burst", true, false},
     {"--silent-node", true, true},     {"--fault-statusword", true, true}, {"--duplicate-tpdo", true, false},
-    {"--reorder-tpdo", true, false},
+    {"--reorder-tpdo", true, false},   {"--lag-joint", true, true},
 };
 
 const Spec* find_spec(std::string_view name) {
@@ -91,6 +91,31 @@ std::string bad(std::string_view option, std::string_view value, std::string_vie
   m += "': expected ";
   m += expected;
   return m;
+}
+
+//! --lag-joint J@T[:TAU]: J is a joint 1..6 (the plant's numbering, so --node-base does not
+//! apply), T and TAU seconds >= 0; TAU defaults to 0 (stuck).
+struct JointLag {
+  int joint;  //!< 0-based
+  double t_s;
+  double tau_s;
+};
+std::optional<JointLag> joint_lag(std::string_view v) {
+  const std::size_t at = v.find('@');
+  if (at == std::string_view::npos) return std::nullopt;
+  const auto j = whole(v.substr(0, at));
+  std::string_view rest = v.substr(at + 1);
+  std::optional<double> tau = 0.0;
+  const std::size_t colon = rest.find(':');
+  if (colon != std::string_view::npos) {
+    tau = number(rest.substr(colon + 1));
+    rest = rest.substr(0, colon);
+  }
+  const auto t = number(rest);
+  if (!j || *j < 1 || *j > static_cast<std::uint64_t>(kNodes) || !t || *t < 0.0 || !tau || *tau < 0.0) {
+    return std::nullopt;
+  }
+  return JointLag{static_cast<int>(*j) - 1, *t, *tau};
 }
 
 //! Node references keep the node-ID until --node-base is known.
@@ -154,6 +179,11 @@ fault injection (T = seconds after the first SYNC; NODE = node-ID; INDEX, CODE h
   --fault-statusword NODE@T
                            NODE goes to fault at T without an EMCY: only the statusword 0x0008
                            of its TPDO1 shows it; repeatable
+  --lag-joint J@T[:TAU]    joint J (1..6, not a node-ID) stops following its targets at T: from
+                           then on it follows them only through a first-order lag of time
+                           constant TAU seconds (default 0: it sticks where it is), and its
+                           TPDO1 report where it is (a following fault); repeatable, once per
+                           joint
   --duplicate-tpdo FRACTION
                            each TPDO1 is sent twice, back to back, with this probability
   --reorder-tpdo FRACTION  with this probability per SYNC the TPDO1 go out in reverse node
@@ -333,6 +363,17 @@ CliParse parse_cli(std::span<const std::string_view> args) {
                                               : "NODE@T (node-ID, seconds >= 0 after the first SYNC)";
       if (!node_at(v, false, r)) return fail(bad(n, v, when));
       (n == "--silent-node" ? silent_node : fault_statusword).push_back(r);
+    } else if (n == "--lag-joint") {
+      const auto lag = joint_lag(v);
+      if (!lag) {
+        return fail(bad(n, v, "J@T[:TAU] (joint 1..6, seconds >= 0 after the first SYNC, time constant in s >= 0)"));
+      }
+      const auto js = static_cast<std::size_t>(lag->joint);
+      if (o.robot.faults.lag_at_s[js] >= 0.0) {
+        return fail("--lag-joint: joint " + std::to_string(lag->joint + 1) + " given twice; give each joint once");
+      }
+      o.robot.faults.lag_at_s[js] = lag->t_s;
+      o.robot.faults.lag_time_constant_s[js] = lag->tau_s;
     } else if (n == "--duplicate-tpdo" || n == "--reorder-tpdo") {
       const auto f = number(v);
       if (!f || *f < 0.0 || *f > 1.0) return fail(bad(n, v, "a fraction in [0, 1]"));
@@ -373,15 +414,17 @@ CliParse parse_cli(std::span<const std::string_view> args) {
       const auto parts = split(v, ':');
       NodeUnits u{};
       const auto node = parts.empty() ? std::nullopt : whole(parts[0]);
-      const auto cpr = parts.size() >= 2 ? number(parts[1]) : std::nullopt;
+      // A plain double, 0 when missing or bad (refused below like any value <= 0): gcc 12 took
+      // a std::optional<double> here for maybe-uninitialized once parse_cli grew (a false positive).
+      const double cpr = parts.size() >= 2 ? number(parts[1]).value_or(0.0) : 0.0;
       const auto sign = parts.size() >= 3 ? signed_whole(parts[2]) : std::optional<std::int64_t>(1);
       const auto offset = parts.size() >= 4 ? signed_whole(parts[3]) : std::optional<std::int64_t>(0);
-      if (parts.size() < 2 || parts.size() > 4 || !node || !cpr || *cpr <= 0.0 || !sign ||
+      if (parts.size() < 2 || parts.size() > 4 || !node || !(cpr > 0.0) || !sign ||
           (*sign != 1 && *sign != -1) || !offset) {
         return fail(bad(n, v, "NODE:COUNTS_PER_RAD[:SIGN[:OFFSET]] (counts/rad > 0, sign 1 or -1)"));
       }
       u.node = *node;
-      u.units.counts_per_rad = *cpr;
+      u.units.counts_per_rad = cpr;
       u.units.sign = static_cast<int>(*sign);
       u.units.zero_offset_counts = *offset;
       units.push_back(u);

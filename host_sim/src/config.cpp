@@ -142,6 +142,17 @@ bool validate(const SimRobotConfig& c, char* why, std::size_t n) noexcept {
       return false;
     }
   }
+  for (int j = 0; j < kNodes; ++j) {
+    const double tau = f.lag_time_constant_s[static_cast<std::size_t>(j)];
+    if (!time_ok(f.lag_at_s[static_cast<std::size_t>(j)])) {
+      say(why, n, "joint %d: lag start time is not finite", j + 1);
+      return false;
+    }
+    if (!(std::isfinite(tau) && tau >= 0.0)) {
+      say(why, n, "joint %d: lag time constant %g s: expected finite and >= 0 (0 = stuck)", j + 1, tau);
+      return false;
+    }
+  }
   if (!time_ok(f.silent_at_s)) {
     say(why, n, "%s", "silent-at time is not finite");
     return false;

@@ -2,6 +2,7 @@
 // drives (protocol, "What the simulated drive does"); fixed storage, no allocation.
 #include "cms/host_sim/sim_robot.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstdarg>
@@ -87,13 +88,7 @@ SimRobot::SimRobot(hal::CanBus& bus, hal::MonoClock& clock, const SimRobotConfig
   config_error_[0] = '\0';
   rng_ = cfg_.faults.seed;
   rng_order_ = cfg_.faults.seed ^ 0xD1B54A32D192ED03ULL;
-  hal::SimDriveConfig plant;
-  plant.Ts_s = cfg_.Ts_s;
-  plant.delay_s = cfg_.delay_s;
-  plant.q_start_rad = cfg_.q_start_rad;
-  plant.limits.q_min_rad = core::Vec6::Constant(-kWideOpenRad);
-  plant.limits.q_max_rad = core::Vec6::Constant(kWideOpenRad);
-  plant.limits.qd_max_rad_s = core::Vec6::Constant(kWideOpenRadPerS);
+  const hal::SimDriveConfig plant = plant_config();
   for (int j = 0; j < kNodes; ++j) {
     Node& n = nodes_[static_cast<std::size_t>(j)];
     n.id = static_cast<std::uint8_t>(cfg_.node_base + j);
@@ -106,6 +101,17 @@ SimRobot::SimRobot(hal::CanBus& bus, hal::MonoClock& clock, const SimRobotConfig
 }
 
 // --- helpers -------------------------------------------------------------------
+
+hal::SimDriveConfig SimRobot::plant_config() const noexcept {
+  hal::SimDriveConfig plant;
+  plant.Ts_s = cfg_.Ts_s;
+  plant.delay_s = cfg_.delay_s;
+  plant.q_start_rad = cfg_.q_start_rad;
+  plant.limits.q_min_rad = core::Vec6::Constant(-kWideOpenRad);
+  plant.limits.q_max_rad = core::Vec6::Constant(kWideOpenRad);
+  plant.limits.qd_max_rad_s = core::Vec6::Constant(kWideOpenRadPerS);
+  return plant;
+}
 
 void SimRobot::event(std::int64_t now, std::uint8_t node, const char* fmt, ...) noexcept {
   if (observer_ == nullptr) return;
@@ -458,6 +464,26 @@ void SimRobot::on_sdo(Node& n, const hal::CanFrame& f, std::int64_t now) noexcep
 
 // --- the SYNC cycle --------------------------------------------------------------
 
+void SimRobot::arm_lag(Node& n, int j, std::int64_t now) noexcept {
+  const auto js = static_cast<std::size_t>(j);
+  const double at_s = cfg_.faults.lag_at_s[js];
+  // The plant counts a cycle per write, one per SYNC it follows, and none during the
+  // CiA 402 power-up SYNCs before: T after the first SYNC becomes a cycle only now. A plant
+  // never written to is still at q_start, so building it anew loses nothing (no heap).
+  if (at_s < 0.0 || n.plant->cycle() != 0) return;
+  // Whole nanoseconds: T on a SYNC must not become the SYNC after it by a rounding error.
+  const std::int64_t period_ns = std::max<std::int64_t>(1, std::llround(interpolation_period_s(n.od) * kNsPerS));
+  const std::int64_t until_ns = at_ns(at_s) - now;
+  const std::int64_t ahead = until_ns <= 0 ? 0 : (until_ns + period_ns - 1) / period_ns;
+  hal::SimDriveConfig c = plant_config();
+  c.lag_joint = j + 1;
+  // This SYNC's write is cycle 1; the SYNC `ahead` periods later is the first at or after T.
+  c.lag_from_cycle = 1 + ahead;
+  c.lag_time_constant_s = cfg_.faults.lag_time_constant_s[js];
+  n.plant.emplace(c);
+  n.lag_from_cycle = c.lag_from_cycle;
+}
+
 bool SimRobot::check_target(Node& n, int j, double target, std::int64_t now) noexcept {
   // One count of slack: the master rounds a target it put exactly on a limit to
   // the nearest count, which may lie up to half a count beyond it.
@@ -531,6 +557,7 @@ void SimRobot::sync_node(Node& n, int j, std::int64_t now, SyncRecord& rec) noex
     const bool want = n.nmt == NmtState::Operational && n.cia.operation_enabled() && n.od.mode_display == co::kModeCsp;
     if (want) {
       if (!n.following) {
+        arm_lag(n, j, now);
         // CSP bring-up: the plant's history starts where the arm is (SimDrive::enable).
         n.plant->enable();
         n.following = true;
@@ -551,6 +578,10 @@ void SimRobot::sync_node(Node& n, int j, std::int64_t now, SyncRecord& rec) noex
         n.plant->read(m);
         n.q_rad = m.q_rad(j);  // the measurement of this cycle, as the loop's read() gets it
         rec.following = static_cast<core::JointMask>(rec.following | (1U << js));
+        if (static_cast<std::int64_t>(n.plant->cycle()) == n.lag_from_cycle) {
+          event(now, n.id, "node %u: joint %d stops following its target at %.4f deg (--lag-joint, time constant %g s)",
+                static_cast<unsigned>(n.id), j + 1, core::rad2deg(n.q_rad), cfg_.faults.lag_time_constant_s[js]);
+        }
       }
     } else if (n.following) {
       n.plant->disable();  // holds at the position of the last SYNC

@@ -83,3 +83,18 @@ set(_k "${_can_out}/can_controller_sigkill")
 cms_add_can_case(can_controller_sigkill EXIT 137 RUN "--scenario paper-sec5 --duration 6 ${_uml_allowance}"
                  SIGNAL_AT 2.5 KILL
                  TRACE "--sync-watchdog 250 --host-sim-out ${_k}/host-sim.out --partial-log ${_k}/run.csv")
+
+# A drive that stops following its targets (cms-host-sim --lag-joint: A3 sticks 2 s after the
+# first SYNC, moving at ~20 deg/s): the predictor's following error exceeds 1 deg for 0.1 s, the
+# run brakes to rest by the joint brake (operation enabled until at rest, every target inside the
+# limits), names the joint, exit 3. Then the same with A5 lagging (time constant 0.3 s).
+cms_add_can_case(can_fault_following_stuck EXIT 3 SIM "--lag-joint 3@2" RUN "--scenario paper-sec5 --duration 4 ${_uml_allowance}"
+                 MSG "following_error: joint A3"
+                 SUMMARY "s['exit_reason'].startswith('following_error: joint A3')"
+                         "s['constraint_violations'] == {'position': 0, 'velocity': 0, 'acceleration': 0}"
+                         "s['safe_stop']['at_rest']")
+cms_add_can_case(can_fault_following_lag EXIT 3 SIM "--lag-joint 5@1:0.3" RUN "--scenario paper-sec5 --duration 4 ${_uml_allowance}"
+                 MSG "following_error: joint A5"
+                 SUMMARY "s['exit_reason'].startswith('following_error: joint A5')"
+                         "s['constraint_violations'] == {'position': 0, 'velocity': 0, 'acceleration': 0}"
+                         "s['safe_stop']['at_rest']")

@@ -1,14 +1,19 @@
 // SimRobot's fault injection, each one on a loopback bus: TPDO drops (seeded, bursts
-// limited), TPDO stop and delay, heartbeat stop, EMCY, silence, no boot, SDO aborts.
+// limited), TPDO stop and delay, heartbeat stop, EMCY, silence, no boot, SDO aborts, and
+// a joint that stops following (--lag-joint).
 #include "rig.hpp"
 
 #include "cms/hal/canopen/can_drive.hpp"
+#include "cms/host_sim/cli.hpp"
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 using namespace host_sim_test;
@@ -718,4 +723,119 @@ TEST_CASE("CanDrive against --reorder-tpdo and --duplicate-tpdo: each measuremen
   CHECK(ms.tpdos_late > 300);  // copies and held-back frames, discarded
   CHECK(!drive.faulted());
   MESSAGE("CanDrive: " << measured << " measured, " << predicted << " predicted, " << ms.tpdos_late << " late");
+}
+
+namespace {
+
+struct Events final : hs::SimObserver {
+  std::vector<std::string> texts;
+  void on_sync(const hs::SyncRecord&) noexcept override {}
+  void on_event(std::int64_t, std::uint8_t, const char* text) noexcept override { texts.emplace_back(text); }
+};
+
+//! After bring_up(): `n` SYNCs of a ramp (every joint +100 counts per SYNC); per SYNC the
+//! six TPDO1 positions in counts relative to `start`, and the SYNC's time.
+struct Ramp {
+  std::vector<std::int64_t> t_ns;
+  std::vector<std::vector<std::int32_t>> moved;
+};
+Ramp ramp(Rig& rig, const std::vector<std::int32_t>& start, int n) {
+  Ramp r;
+  for (int i = 0; i < n; ++i) {
+    rig.advance(12 * kMs);
+    r.t_ns.push_back(rig.now());
+    const auto tpdos = rig.sync_tpdos();
+    REQUIRE(tpdos.size() == 6);
+    std::vector<std::int32_t> row;
+    for (const co::Pdo1& p : tpdos) row.push_back(p.position_counts - start[static_cast<std::size_t>(p.node - 1)]);
+    r.moved.push_back(row);
+    for (int j = 0; j < 6; ++j) {
+      rig.send(co::encode_rpdo1(rig.node(j), 0x000F, start[static_cast<std::size_t>(j)] + 100 * (i + 1)));
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("--lag-joint J@T: from the first SYNC at or after T the joint sticks; its TPDO1 say so, the rest follows") {
+  const auto parsed =
+      hs::parse_cli(std::vector<std::string_view>{"--iface", "x", "--delay", "0", "--lag-joint", "3@0.5"});
+  REQUIRE_MESSAGE(parsed.ok, parsed.error);
+  Rig rig(parsed.options.robot);
+  Events events;
+  rig.robot.set_observer(&events);
+  const auto start = rig.bring_up();  // SYNCs k = 0..2 at first + 12 k ms; following from k = 2
+  const std::int64_t first = rig.robot.first_sync_ns();
+  const Ramp r = ramp(rig, start, 100);  // k = 3..102
+  int stuck_from = -1;
+  for (std::size_t i = 0; i < r.t_ns.size(); ++i) {
+    const int k = static_cast<int>(i) + 3;
+    CAPTURE(k);
+    CHECK(r.moved[i][3] == 100 * static_cast<int>(i));  // joint 4 follows (delay 0: last SYNC's target)
+    if (r.t_ns[i] < first + 500 * kMs) {
+      CHECK(r.moved[i][2] == r.moved[i][3]);
+    } else {
+      if (stuck_from < 0) stuck_from = k;
+      CHECK(r.moved[i][2] == r.moved[i - 1][2]);  // where it was at the SYNC before T
+    }
+  }
+  CHECK(stuck_from == 42);  // as --stop-tpdo 3@0.5: SYNCs k = 0..41 come before T (12 k < 500)
+  CHECK(r.moved.back()[2] == 100 * (42 - 4));
+  const hs::NodeView v = rig.robot.node(2);
+  CHECK(v.state == co::Cia402State::OperationEnabled);  // no fault: the master must notice
+  CHECK(v.following);
+  CHECK(v.q_rad == doctest::Approx(static_cast<double>(start[2] + 3800) * 1e-6).epsilon(1e-12));
+  CHECK(rig.robot.stats().faults == 0);
+  int told = 0;
+  for (const std::string& e : events.texts) {
+    if (e.find("--lag-joint") == std::string::npos) continue;
+    ++told;
+    CHECK(e == "node 3: joint 3 stops following its target at 70.2177 deg (--lag-joint, time constant 0 s)");
+  }
+  CHECK(told == 1);
+}
+
+TEST_CASE("--lag-joint J@T:TAU: from T a first-order lag behind the delayed target; other joints unchanged") {
+  auto cfg = paper_config();  // delay 0.04 s: the lag acts on the delayed target
+  cfg.faults.lag_at_s[0] = 0.3;
+  cfg.faults.lag_time_constant_s[0] = 0.1;
+  Rig rig(cfg);
+  Samples samples;
+  rig.robot.set_observer(&samples);
+  const auto start = rig.bring_up();
+  const std::int64_t first = rig.robot.first_sync_ns();
+  const Ramp r = ramp(rig, start, 250);
+  REQUIRE(samples.syncs.size() == 3 + r.t_ns.size());
+
+  // In rad, from the plant's position at each SYNC: joint 2 runs the same ramp with the same
+  // delay and no lag, so its displacement is joint 1's ideal. e_k = ideal_k - q_k obeys
+  // e_k = (1 - g)(e_{k-1} + ideal_k - ideal_{k-1}), g = 1 - exp(-Ts / tau), from the first
+  // SYNC at or after T on (e = 0 before).
+  const double g = 1.0 - std::exp(-0.012 / 0.1);
+  const auto ideal = [&](std::size_t k) { return samples.syncs[k].q_rad(1) - start[1] * 1e-6; };
+  const auto q = [&](std::size_t k) { return samples.syncs[k].q_rad(0) - start[0] * 1e-6; };
+  double e = 0.0;
+  int lagged = 0;
+  for (std::size_t k = 3; k < samples.syncs.size(); ++k) {
+    CAPTURE(k);
+    if (samples.syncs[k].t_ns < first + 300 * kMs) {
+      // Up to a count: until the delay has passed, joint 2 still leaves its start, a fraction
+      // of a count off the whole-count targets.
+      CHECK(std::fabs(ideal(k) - q(k)) < 1e-6);
+      continue;
+    }
+    if (lagged++ == 0) CHECK(samples.syncs[k].sync == 25);  // 12 k >= 300
+    e = (1.0 - g) * (e + ideal(k) - ideal(k - 1));
+    CHECK(ideal(k) - q(k) == doctest::Approx(e).epsilon(1e-9));
+    CHECK(q(k) > q(k - 1));  // it still moves, behind its target
+  }
+  CHECK(lagged == 253 - 25);
+  // What the master sees: its TPDO1 fall behind joint 2's by the lag's steady following
+  // error, 100 (1 - g) / g = 784 counts, instead of 0.
+  CHECK(r.moved.back()[1] - r.moved.back()[0] == doctest::Approx(100.0 * (1.0 - g) / g).epsilon(0.002));
+  for (std::size_t i = 0; i < r.t_ns.size(); ++i) {
+    // The others as joint 2, to the count (their starts differ by fractions of one).
+    for (std::size_t j = 2; j < 6; ++j) CHECK(std::abs(r.moved[i][j] - r.moved[i][1]) <= 1);
+  }
 }

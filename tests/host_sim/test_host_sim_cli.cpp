@@ -9,6 +9,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdio>
+#include <limits>
 #include <regex>
 #include <string>
 #include <string_view>
@@ -194,7 +195,7 @@ TEST_CASE("cli: --help describes every option the parser accepts") {
                         "--no-limit-fault", "--drop-tpdo", "--seed", "--delay-tpdo-ms", "--no-heartbeat", "--emcy",
                         "--silent-at", "--no-boot", "--sdo-abort", "--log", "--ready-file", "--exit-after-idle",
                         "--quiet", "--help", "--priority", "--sync-watchdog-periods", "--stop-tpdo",
-                        "--max-drop-burst"}) {
+                        "--max-drop-burst", "--lag-joint"}) {
     const std::string name = o;
     CAPTURE(name);
     CHECK(help.find(name) != std::string::npos);
@@ -316,6 +317,44 @@ TEST_CASE("cli: --silent-node, --fault-statusword, --duplicate-tpdo, --reorder-t
   CHECK(err({"--reorder-tpdo", "0.1", "--reorder-tpdo", "0.2"}) == "--reorder-tpdo given twice");
 }
 
+TEST_CASE("cli: --lag-joint J@T[:TAU]: a joint 1..6 whatever --node-base, TAU default 0, once per joint") {
+  const auto ok = hs::parse_cli(std::vector<std::string_view>{
+      "--iface", "x", "--node-base", "10", "--lag-joint", "3@1.5", "--lag-joint=6@0:0.25"});
+  REQUIRE_MESSAGE(ok.ok, ok.error);
+  const hs::FaultInjection& f = ok.options.robot.faults;
+  CHECK(f.lag_at_s[2] == 1.5);
+  CHECK(f.lag_time_constant_s[2] == 0.0);
+  CHECK(f.lag_at_s[5] == 0.0);
+  CHECK(f.lag_time_constant_s[5] == 0.25);
+  for (const std::size_t j : {0U, 1U, 3U, 4U}) CHECK(f.lag_at_s[j] < 0.0);
+  const auto none = hs::parse_cli(std::vector<std::string_view>{"--iface", "x"});
+  REQUIRE(none.ok);
+  for (const double t : none.options.robot.faults.lag_at_s) CHECK(t < 0.0);
+
+  const std::string expected =
+      "': expected J@T[:TAU] (joint 1..6, seconds >= 0 after the first SYNC, time constant in s >= 0)";
+  for (const char* v : {"3", "0@1", "7@1", "3@-1", "3@x", "3@1:-0.1", "3@1:", "@1", "3@1:inf", "-3@1"}) {
+    CAPTURE(v);
+    CHECK(error_of({"--iface", "x", "--lag-joint", v}) == "--lag-joint: '" + std::string(v) + expected);
+  }
+  CHECK(error_of({"--iface", "x", "--lag-joint", "2@1", "--lag-joint", "2@3:0.1"}) ==
+        "--lag-joint: joint 2 given twice; give each joint once");
+  CHECK(error_of({"--iface", "x", "--lag-joint"}) == "--lag-joint needs a value");
+}
+
+TEST_CASE("config validation: --lag-joint's times") {
+  char why[256];
+  auto c = paper_config();
+  c.faults.lag_at_s[3] = std::numeric_limits<double>::infinity();
+  CHECK(!hs::validate(c, why, sizeof why));
+  CHECK(std::string(why) == "joint 4: lag start time is not finite");
+  c = paper_config();
+  c.faults.lag_at_s[3] = 1.0;
+  c.faults.lag_time_constant_s[3] = -0.5;
+  CHECK(!hs::validate(c, why, sizeof why));
+  CHECK(std::string(why) == "joint 4: lag time constant -0.5 s: expected finite and >= 0 (0 = stuck)");
+}
+
 TEST_CASE("summary: duplicated, held-back and reversed TPDO1 are counted") {
   auto cfg = paper_config(0.0);
   cfg.faults.duplicate_tpdo_fraction = 1.0;
@@ -405,7 +444,7 @@ TEST_CASE("docs/can-protocol.md: statusword table, EMCY codes and every option a
                         "--no-boot", "--sdo-abort", "--no-limit-fault", "--units", "--log", "--ready-file",
                         "--exit-after-idle", "--start-deg", "--delay", "--node-base", "--velocity-margin",
                         "--priority", "--sync-watchdog-periods", "--stop-tpdo", "--max-drop-burst", "--silent-node",
-                        "--fault-statusword", "--duplicate-tpdo", "--reorder-tpdo"}) {
+                        "--fault-statusword", "--duplicate-tpdo", "--reorder-tpdo", "--lag-joint"}) {
     const std::string option = o;
     CAPTURE(option);
     CHECK(doc.find(option) != std::string::npos);

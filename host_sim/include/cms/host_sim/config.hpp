@@ -65,6 +65,11 @@ struct FaultInjection {
   std::array<double, kNodes> fault_statusword_at_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
   //! Each TPDO1 sent is sent twice, back to back, with this probability.
   double duplicate_tpdo_fraction = 0.0;
+  //! Following fault: from then on that joint's plant follows its delayed target only through
+  //! a first-order lag of time constant lag_time_constant_s (0: it sticks where it is), as a
+  //! drive that no longer keeps up; its TPDO1 report where it really is. < 0: never.
+  std::array<double, kNodes> lag_at_s{-1.0, -1.0, -1.0, -1.0, -1.0, -1.0};
+  std::array<double, kNodes> lag_time_constant_s{};
   //! With this probability per SYNC the six TPDO1 go out in reverse node order, and per node
   //! and SYNC its TPDO1 is held back to go out after the NEXT SYNC, just before that SYNC's
   //! TPDO1 of the node and after those of the nodes sent before it (never two SYNCs in a row

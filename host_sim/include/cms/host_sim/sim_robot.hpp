@@ -152,6 +152,7 @@ class SimRobot {
     bool held = false;           //!< held_frame waits for the next SYNC (--reorder-tpdo)
     bool held_last_sync = false; //!< this node held one back at the previous SYNC
     hal::CanFrame held_frame{};
+    std::int64_t lag_from_cycle = -1;  //!< plant cycle the --lag-joint fault starts at (-1: none yet)
     std::array<char, kTextSize> fault_text{};
   };
   struct PendingTpdo {
@@ -166,6 +167,10 @@ class SimRobot {
   void on_sdo(Node& n, const hal::CanFrame& f, std::int64_t now) noexcept;
   void produce(std::int64_t now) noexcept;
 
+  //! The plant of every node: the robot's period, delay and start, limits wide open.
+  hal::SimDriveConfig plant_config() const noexcept;
+  //! --lag-joint: at the node's first CSP bring-up, its plant anew with the fault's cycle.
+  void arm_lag(Node& n, int j, std::int64_t now) noexcept;
   void boot(Node& n, std::int64_t now, bool reset_application) noexcept;
   void apply_controlword(Node& n, std::uint16_t cw, std::int64_t now) noexcept;
   void sync_node(Node& n, int j, std::int64_t now, SyncRecord& rec) noexcept;
