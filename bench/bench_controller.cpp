@@ -61,7 +61,7 @@ void BM_IkCycle_Sec5Step(benchmark::State& state) {
       benchmark::DoNotOptimize(out);
     }
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * run.step_inputs.size()));
+  state.SetItemsProcessed(state.iterations() * static_cast<benchmark::IterationCount>(run.step_inputs.size()));
 }
 
 void BM_IkCycle_Sec5Controller(benchmark::State& state) {
@@ -74,7 +74,7 @@ void BM_IkCycle_Sec5Controller(benchmark::State& state) {
       benchmark::DoNotOptimize(out);
     }
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * run.controller_inputs.size()));
+  state.SetItemsProcessed(state.iterations() * static_cast<benchmark::IterationCount>(run.controller_inputs.size()));
 }
 
 }  // namespace

@@ -332,6 +332,10 @@ def main():
              "| %.1f / %.1f us (%.1f / %.1f us) | < 50 us | %s |"
              % (hot["compute_wcet_us"], cold["compute_wcet_us"], hot["min_of_2_us"]["max"], cold["min_of_2_us"]["max"],
                 "yes" if wcet_ok else "**no**"))
+    if "BM_IkCycle_Sec5Controller" in med and "BM_IkCycle_Sec5Step" in med:
+        rc = t("BM_IkCycle_Sec5Controller") / t("BM_IkCycle_Sec5Step")
+        L.append("| controller object + Smith predictor / bare ik_step (Section V at the 0.04 s delay) | sec5 "
+                 "| **%.3f** | <= 1.10 | %s |" % (rc, "yes" if rc <= 1.10 else "**no**"))
     if insn_head:
         L.append(insn_head)
     L.append("")
@@ -354,6 +358,11 @@ def main():
     L.append("  inputs (reference near r(q) with a rate, previous command up to half the speed limit, so Fig. 3")
     L.append("  scales in every cycle); `Locked`: joints 1e-4 .. 0.05 rad from a limit, driven into it, so")
     L.append("  every cycle locks (one eq. 10 pass on average).")
+    L.append("- `BM_IkCycle_Sec5Step` / `_Sec5Controller`: the 1,666 cycles of the Section V run at the")
+    L.append("  robot's 0.04 s delay, recorded once; per iteration all of them, as bare `ik_step` calls on the")
+    L.append("  inputs the controller gave it, and as `IkController::update` (the predictor's replay of its")
+    L.append("  target history, the filter, the following-error window, the stop bookkeeping, the target),")
+    L.append("  a fresh controller each iteration. Times are per 1,666 cycles.")
     L.append("- `BM_Kdl_*`: `CartToJnt` of KDL's `ChainIkSolverVel_wdls` (lambda 0.2, default eps and")
     L.append("  maxiter) and `ChainIkSolverVel_pinv` on the same KR 500 chain and the same configurations as")
     L.append("  `BM_IkCycle_*` (twist = J q_dot_prev); each call computes KDL's Jacobian and an SVD.")
