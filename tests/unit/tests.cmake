@@ -4,6 +4,11 @@ cms_add_test(NAME test_ik_step LABEL unit SOURCES unit/test_ik_step.cpp)
 if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME core_hygiene COMMAND ${PROJECT_SOURCE_DIR}/tools/check-core-hygiene.sh ${PROJECT_SOURCE_DIR}/core)
   set_tests_properties(core_hygiene PROPERTIES LABELS unit)
+  # The deployed unit's sandbox (docs/DEPLOY.md): its systemd-analyze security score may not rise,
+  # and what the controller needs (RT limits, AF_CAN/AF_INET, its system calls) may not go.
+  add_test(NAME service_unit_security COMMAND ${PROJECT_SOURCE_DIR}/tests/unit/check-service-unit.sh
+                                              ${PROJECT_SOURCE_DIR}/firmware/deploy/cms-ik.service)
+  set_tests_properties(service_unit_security PROPERTIES LABELS unit)
 endif()
 cms_add_test(NAME test_platform LABEL unit SOURCES unit/test_platform.cpp)
 cms_add_test(NAME test_ik_controller LABEL unit SOURCES unit/test_ik_controller.cpp LIBS cms::hal)
