@@ -8,6 +8,7 @@ set(_core_sources
   src/ik_step.cpp
   src/delay_line.cpp
   src/ik_controller.cpp
+  src/joint_move.cpp
   src/status.cpp
   src/reference_datagram.cpp)
 # As absolute paths, for the copies compiled with other switches (here, and in tests/: the

@@ -13,6 +13,7 @@ add_library(cms_app STATIC
   src/simulate.cpp
   src/simulate_command.cpp
   src/run_command.cpp
+  src/move_command.cpp
   src/rt/loop_clock.cpp
   src/rt/rt_loop.cpp
   src/rt/log_drain.cpp
@@ -24,6 +25,7 @@ add_library(cms_app STATIC
   src/rt/stream_filter.cpp
   src/rt/udp_reference.cpp
   src/rt/udp_endpoint.cpp
+  src/rt/udp_auth.cpp
   src/cli.cpp
   src/option_scan.cpp)
 target_include_directories(cms_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -33,6 +35,24 @@ find_package(Threads REQUIRED)
 target_link_libraries(cms_app PUBLIC cms::hal Threads::Threads)
 # The config file's reader; the drive's delay capacity for its validation.
 target_link_libraries(cms_app PRIVATE nlohmann_json::nlohmann_json cms::hal)
+# libsodium: the HMAC of the authenticated reference stream (rt/udp_auth.cpp). Debian ships
+# no CMake config for it; the cross toolchains bring their own (toolchains/host-packages/),
+# the host build finds the header and library directly.
+find_package(sodium CONFIG QUIET)
+if(NOT TARGET sodium::sodium)
+  find_path(CMS_SODIUM_INCLUDE_DIR sodium.h)
+  find_library(CMS_SODIUM_LIBRARY sodium)
+  if(NOT CMS_SODIUM_INCLUDE_DIR OR NOT CMS_SODIUM_LIBRARY)
+    message(FATAL_ERROR "libsodium not found (sodium.h, libsodium): install Debian's libsodium-dev "
+                        "(tools/setup-deps.sh)")
+  endif()
+  add_library(sodium::sodium UNKNOWN IMPORTED)
+  set_target_properties(sodium::sodium PROPERTIES IMPORTED_LOCATION "${CMS_SODIUM_LIBRARY}"
+                                                  INTERFACE_INCLUDE_DIRECTORIES "${CMS_SODIUM_INCLUDE_DIR}")
+endif()
+# Global, so that tests can check libsodium itself against published vectors.
+set_target_properties(sodium::sodium PROPERTIES IMPORTED_GLOBAL TRUE)
+target_link_libraries(cms_app PRIVATE sodium::sodium)
 target_compile_definitions(cms_app PRIVATE CMS_IK_VERSION="${PROJECT_VERSION}")
 cms_set_warnings(cms_app)
 

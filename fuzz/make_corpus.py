@@ -1,6 +1,8 @@
 #!/usr/bin/python3
 # Writes the seed corpora of the fuzz targets (fuzz/corpus/<target>/): a few small valid and
 # invalid inputs each, in the byte layouts the targets decode. Re-run after changing a layout.
+import hashlib
+import hmac
 import json
 import math
 import os
@@ -46,6 +48,37 @@ def ref_datagram():
     put(t, "bad_crc", datagram(crc=0))
     put(t, "nan_rd", datagram(rd=(math.nan, 0, 0, 0, 0, 0)))
     put(t, "inf_rdd_no_flag", datagram(flags=0, rdd=(0, 0, 0, 0, 0, math.inf)))
+    put(t, "empty", b"")
+
+
+# ---- signed v2 datagram (docs/reference-stream.md; fuzz/ref_datagram_v2.cpp) --------
+FUZZ_KEY = bytes(0xA0 + i for i in range(32))  # fuzz_key() of ref_datagram_v2.cpp
+FUZZ_NOW_NS = 1_800_000_000_000_000_000
+
+
+def datagram_v2(seq=1, flags=1, rd=(1.5, 0.1, 1.0, 0.0, 0.0, 0.0), rdd=(0.0,) * 6, wall_ns=FUZZ_NOW_NS,
+                key=FUZZ_KEY, version=2):
+    body = b"CMSR" + struct.pack("<HHIQ", version, flags, seq, 12_000_000) + struct.pack("<6d", *rd)
+    body += struct.pack("<6d", *rdd) + struct.pack("<Q", wall_ns)
+    return body + hmac.new(key, body, hashlib.sha256).digest()
+
+
+def ref_datagram_v2():
+    t = "ref_datagram_v2"
+    put(t, "valid", datagram_v2())
+    put(t, "valid_no_velocity", datagram_v2(flags=0, seq=0xFFFFFFFF, wall_ns=FUZZ_NOW_NS - 400_000_000))
+    put(t, "wrong_key", datagram_v2(key=bytes(32)))
+    good = bytearray(datagram_v2())
+    good[30] ^= 0x10
+    put(t, "tampered", bytes(good))
+    put(t, "unsigned", datagram_v2()[:124] + bytes(32))
+    put(t, "stale_time", datagram_v2(wall_ns=FUZZ_NOW_NS - 5_000_000_000))
+    put(t, "future_time", datagram_v2(wall_ns=FUZZ_NOW_NS + 5_000_000_000))
+    put(t, "v1", datagram())
+    put(t, "short", datagram_v2()[:155])
+    put(t, "long", datagram_v2() + b"\0")
+    put(t, "nan_signed", datagram_v2(rd=(math.nan, 0, 0, 0, 0, 0)))
+    put(t, "unknown_flags_signed", datagram_v2(flags=0x8001))
     put(t, "empty", b"")
 
 
@@ -202,6 +235,7 @@ def ik_step():
 def main():
     build = sys.argv[1] if len(sys.argv) > 1 else os.path.join(HERE, "..", "build-hB")
     ref_datagram()
+    ref_datagram_v2()
     udp_reference()
     reference_csv()
     config(build)

@@ -26,3 +26,6 @@ set(Eigen3_DIR /usr/share/eigen3/cmake CACHE PATH "Eigen3 config (host, header-o
 set(doctest_DIR ${CMAKE_CURRENT_LIST_DIR}/host-packages CACHE PATH "doctest config wrapper (host, header-only)")
 set(nlohmann_json_DIR ${CMAKE_CURRENT_LIST_DIR}/host-packages
     CACHE PATH "nlohmann_json config wrapper (host, header-only)")
+# libsodium is compiled code, so unlike the above it must be the target's: Debian multiarch
+# puts it in /usr/lib/<triple>, outside the find root; host-packages/ points there.
+set(sodium_DIR ${CMAKE_CURRENT_LIST_DIR}/host-packages CACHE PATH "libsodium config wrapper (target multiarch library)")

@@ -1,9 +1,11 @@
 #!/usr/bin/env python3
-# Streams a reference trajectory to cms-ik over UDP as CMSR v1 datagrams (reference-stream.md),
-# from a recorded CSV or the built-in paper-sec5 ramp, with optional faults for demos and tests.
+# Streams a reference trajectory to cms-ik over UDP as CMSR datagrams (docs/reference-stream.md),
+# v1 or, with --key, signed v2, from a CSV or the paper-sec5 ramp, with optional faults for tests.
 """Send a desired cabin trajectory r_d to `cms-ik run --udp [ADDR:]PORT`.
 
 One 120-byte CMSR v1 datagram per sample, at --rate (default 1/Ts = 1/12 ms),
+or with --key FILE one 156-byte v2 datagram signed with HMAC-SHA-256 and
+stamped with this host's CLOCK_REALTIME,
 with the velocity fields filled in (unless --no-velocity). The trajectory is
 either the built-in paper-sec5 ramp (r(q0) + t * 0.25 m/s along R) or a
 recorded CSV (t_s,R_m,alpha_rad,z_m,roll_rad,pitch_rad,yaw_rad[,dR_m_s,...]),
@@ -14,8 +16,11 @@ the receiver times out: that is the normal end of a streamed run.
 
 import argparse
 import csv
+import hashlib
+import hmac
 import json
 import math
+import os
 import random
 import signal
 import socket
@@ -46,6 +51,76 @@ CSV_VEL = ["dR_m_s", "dalpha_rad_s", "dz_m_s", "droll_rad_s", "dpitch_rad_s", "d
 def encode(seq, t_ns, r, rd, flags=FLAG_VELOCITY):
     body = BODY.pack(MAGIC, VERSION, flags, seq & 0xFFFFFFFF, t_ns & 0xFFFFFFFFFFFFFFFF, *r, *rd)
     return body + struct.pack("<I", zlib.crc32(body) & 0xFFFFFFFF)
+
+
+# Version 2: the v1 fields, the sender's wall-clock time (ns since the epoch) at 116, and
+# the HMAC-SHA-256 of bytes 0..123 at 124.
+VERSION2 = 2
+V2_SIZE = 156
+V2_SIGNED = 124
+KEY_BYTES = 32
+
+
+def encode_v2(key, seq, t_ns, r, rd, flags=FLAG_VELOCITY, wall_ns=None):
+    wall = time.time_ns() if wall_ns is None else wall_ns
+    body = BODY.pack(MAGIC, VERSION2, flags, seq & 0xFFFFFFFF, t_ns & 0xFFFFFFFFFFFFFFFF, *r, *rd)
+    body += struct.pack("<Q", wall & 0xFFFFFFFFFFFFFFFF)
+    assert len(body) == V2_SIGNED
+    return body + hmac.new(key, body, hashlib.sha256).digest()
+
+
+def load_key(path):
+    """The 32-byte key of a key file (64 hex digits), refused like the receiver refuses it."""
+    mode = os.stat(path).st_mode
+    if mode & 0o077:
+        raise ValueError(f"key file '{path}': mode {mode & 0o7777:04o} lets group or others access the key, "
+                         f"expected 0600 or stricter (chmod 600 '{path}')")
+    with open(path) as f:
+        text = f.read().rstrip()
+    try:
+        key = bytes.fromhex(text) if len(text) == 2 * KEY_BYTES else b""
+    except ValueError:
+        key = b""
+    if len(key) != KEY_BYTES:
+        raise ValueError(f"key file '{path}': expected 64 hex digits (32 bytes)")
+    return key
+
+
+# The forged datagrams of --forge, each named after the receiver counter it must land in. All but
+# replay carry r_d moved by FORGE_OFFSET_M, so that a forged sample reaching r_d shows in the log.
+FORGE_KINDS = {"wrong_key": "bad_tag", "tampered": "bad_tag", "unsigned": "bad_tag", "replay": "stale_sequence",
+               "stale_time": "stale_time", "future_time": "future_time", "v1": "version_not_allowed",
+               "wrong_length": "wrong_size"}
+FORGE_OFFSET_M = 5.0
+WRONG_KEY = bytes(range(0x40, 0x40 + KEY_BYTES))
+
+
+def forge(kind, key, seq, r, rd, flags, last_valid, time_offset_s, i):
+    """One forged datagram of `kind` for the slot of sequence `seq`, and its counter."""
+    moved = (r[0] + FORGE_OFFSET_M, r[1], r[2] + FORGE_OFFSET_M) + tuple(r[3:])
+    t_ns = time.monotonic_ns()
+    if kind == "replay":
+        return last_valid, FORGE_KINDS[kind]
+    if kind == "wrong_key":
+        d = encode_v2(WRONG_KEY if key != WRONG_KEY else bytes(KEY_BYTES), seq, t_ns, moved, rd, flags)
+    elif kind == "tampered":
+        # Signed, then one byte of r_d changed in transit (a different byte each time).
+        d = bytearray(encode_v2(key, seq, t_ns, r, rd, flags))
+        d[20 + (i % 48)] ^= 0x40
+        d = bytes(d)
+    elif kind == "unsigned":
+        d = encode_v2(key, seq, t_ns, moved, rd, flags)[:V2_SIGNED] + bytes(32)
+    elif kind in ("stale_time", "future_time"):
+        shift = int(time_offset_s * 1e9) * (-1 if kind == "stale_time" else 1)
+        d = encode_v2(key, seq, t_ns, moved, rd, flags, wall_ns=time.time_ns() + shift)
+    elif kind == "v1":
+        d = encode(seq, t_ns, moved, rd, flags)
+    elif kind == "wrong_length":
+        d = encode_v2(key, seq, t_ns, moved, rd, flags)
+        d = (d[:-1], d + b"\0")[i % 2]
+    else:
+        raise ValueError(kind)
+    return d, FORGE_KINDS[kind]
 
 
 class Ramp:
@@ -206,7 +281,7 @@ def parse_args(argv):
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Fault modes (N = every Nth datagram, counted from 1; they combine):\n"
-        "  --corrupt-crc N   the Nth, 2Nth, ... datagram is sent with a wrong CRC (its sample is lost)\n"
+        "  --corrupt-crc N   the Nth, 2Nth, ... datagram is sent with a wrong CRC (its sample is lost)\n"        "                    (with --key: a wrong tag instead, counted as bad_tag)\n"
         "  --garbage N       after every Nth datagram, one extra datagram of random bytes and length\n"
         "  --replay-old N    after every Nth datagram, a resend of the one 10 sequence numbers back\n"
         "  --stop-after S    go silent S seconds in (exit, or resume with --resume-after)\n"
@@ -215,6 +290,9 @@ def parse_args(argv):
         "                    each valid datagram (one wake-up per sample: light on UML's one CPU), each\n"
         "                    wrong in one way, in turn: random bytes, wrong size, magic, version, flags,\n"
         "                    CRC, a non-finite number (--garbage-kinds to choose)\n"
+        "  --forge K1,K2     with --key: after every --forge-every Nth datagram one forged datagram, of\n"
+        "                    the kinds in turn: wrong_key, tampered, unsigned (zero tag), replay (the last\n"
+        "                    one again), stale_time/future_time (--forge-time-offset), v1, wrong_length\n"
         "--report FILE: what was sent, under the receiver's counter names (summary reference_input),\n"
         'as JSON: {"sent": {...}, "expect": {"accepted": 250, "bad_crc": 36, "stale_sequence": 0, ...}}.\n'
         "Example: cms-ik run --drive sim --udp 127.0.0.1:5005 &  tools/send_reference.py --port 5005",
@@ -254,6 +332,14 @@ def parse_args(argv):
                    help="kinds of --garbage-rate, sent in turn (default all: " + ",".join(GARBAGE_KINDS) + ")")
     p.add_argument("--start-delay", type=float, default=0.0, metavar="S",
                    help="wait S seconds before the first datagram (a receiver that is still starting)")
+    p.add_argument("--key", metavar="FILE",
+                   help="sign: version 2 datagrams with an HMAC-SHA-256 tag under the key in FILE (64 hex digits)")
+    p.add_argument("--forge", metavar="K1,K2,...", help="with --key: forged datagrams, see fault modes (" +
+                   ",".join(FORGE_KINDS) + ")")
+    p.add_argument("--forge-every", type=positive_int, default=3, metavar="N",
+                   help="one --forge datagram after every Nth valid one (default 3)")
+    p.add_argument("--forge-time-offset", type=positive_float, default=5.0, metavar="S",
+                   help="how far stale_time/future_time are off this host's clock (default 5 s)")
     p.add_argument("--report", metavar="FILE", help="write the counts the receiver should see, as JSON")
     p.add_argument("--ready-file", metavar="FILE",
                    help="create FILE once loaded, before waiting for the receiver (a harness starts it then)")
@@ -277,6 +363,14 @@ def parse_args(argv):
     if bad or not kinds:
         p.error(f"--garbage-kinds: unknown {','.join(bad)}; expected some of {','.join(GARBAGE_KINDS)}")
     a.garbage_kinds = kinds
+    if a.key is None and a.forge:
+        p.error("--forge needs --key")
+    if a.key is not None and a.garbage_rate:
+        p.error("--garbage-rate makes v1 datagrams; it does not combine with --key")
+    a.forge = a.forge.split(",") if a.forge else []
+    bad = [k for k in a.forge if k not in FORGE_KINDS]
+    if bad:
+        p.error(f"--forge: unknown {','.join(bad)}; expected some of {','.join(FORGE_KINDS)}")
     if not (a.start_delay >= 0.0 and math.isfinite(a.start_delay)):
         p.error(f"--start-delay {a.start_delay}: expected seconds >= 0")
     return a
@@ -326,6 +420,7 @@ def warm_up(a, rng_seed):
     cycle included: better all of them before the controller starts than during its run."""
     rng = random.Random(rng_seed)
     d = encode(0, time.monotonic_ns(), PAPER_R0, (0.0,) * 6)
+    encode_v2(WRONG_KEY, 0, time.monotonic_ns(), PAPER_R0, (0.0,) * 6)
     for i, kind in enumerate(GARBAGE_KINDS):
         garbage(kind, rng, d, i)
     random_junk(rng)
@@ -344,6 +439,7 @@ def main(argv):
     a = parse_args(argv)
     try:
         traj = CsvTrajectory(a.csv) if a.csv else Ramp(a.r0, a.speed)
+        key = load_key(a.key) if a.key else None
     except (OSError, ValueError) as e:
         print(f"send_reference.py: {e}", file=sys.stderr)
         return 2
@@ -354,10 +450,12 @@ def main(argv):
     period = 1.0 / a.rate
     g_period = 1.0 / a.garbage_rate if a.garbage_rate else None
     dest = (a.host, a.port)
-    sent = {"valid": 0, "bad_crc": 0, "garbage": 0, "replayed": 0}
+    sent = {"valid": 0, "bad_crc": 0, "bad_tag": 0, "garbage": 0, "replayed": 0, "forged": 0}
     # What the receiver should count, under its summary names (reference_input.counters).
     expect = {"accepted": 0, "wrong_size": 0, "bad_magic": 0, "bad_version": 0, "unknown_flags": 0, "bad_crc": 0,
-              "non_finite": 0, "stale_sequence": 0}
+              "non_finite": 0, "stale_sequence": 0, "bad_tag": 0, "stale_time": 0, "future_time": 0,
+              "version_not_allowed": 0}
+    forged_n = 0  # --forge datagrams sent: the kind advances in turn
     history = []  # recent valid datagrams, for --replay-old
 
     def sample(t):
@@ -433,8 +531,15 @@ def main(argv):
                     continue
                 n += 1
                 r, rd = sample(t)
-                dgram = encode(a.start_seq + n - 1, time.monotonic_ns(), r, rd, flags)
-                if a.corrupt_crc and n % a.corrupt_crc == 0:
+                if key is not None:
+                    dgram = encode_v2(key, a.start_seq + n - 1, time.monotonic_ns(), r, rd, flags)
+                else:
+                    dgram = encode(a.start_seq + n - 1, time.monotonic_ns(), r, rd, flags)
+                if key is not None and a.corrupt_crc and n % a.corrupt_crc == 0:
+                    sock.sendto(dgram[:-1] + bytes([dgram[-1] ^ 0x01]), dest)  # the tag is the check
+                    sent["bad_tag"] += 1
+                    expect["bad_tag"] += 1
+                elif a.corrupt_crc and n % a.corrupt_crc == 0:
                     sock.sendto(dgram[:-4] + struct.pack("<I", (zlib.crc32(dgram[:-4]) ^ 0xA5A5A5A5) & 0xFFFFFFFF),
                                 dest)
                     sent["bad_crc"] += 1
@@ -449,6 +554,15 @@ def main(argv):
                     junk, counter = random_junk(rng)
                     sock.sendto(junk, dest)
                     sent["garbage"] += 1
+                    expect[counter] += 1
+                if a.forge and n % a.forge_every == 0:
+                    kind = a.forge[forged_n % len(a.forge)]
+                    # The slot of the next valid datagram: were a forgery taken, that one would be stale.
+                    bad, counter = forge(kind, key, a.start_seq + n, r, rd, flags, dgram, a.forge_time_offset,
+                                         forged_n // len(a.forge))
+                    forged_n += 1
+                    sock.sendto(bad, dest)
+                    sent["forged"] += 1
                     expect[counter] += 1
                 if a.replay_old and n % a.replay_old == 0 and len(history) == 11:
                     sock.sendto(history[0], dest)

@@ -6,6 +6,9 @@ set -euo pipefail
 packages=(cmake g++ make libeigen3-dev doctest-dev nlohmann-json3-dev python3-matplotlib)
 # The ARM cross builds of tools/test.sh: Debian's cross compilers and C libraries, qemu-user.
 packages+=(g++-aarch64-linux-gnu libc6-dev-arm64-cross g++-arm-linux-gnueabihf libc6-dev-armhf-cross qemu-user)
+# libsodium (the HMAC of the authenticated reference stream), for the host and, as Debian
+# multiarch packages, for both ARM targets (toolchains/host-packages/sodiumConfig.cmake).
+packages+=(libsodium-dev libsodium-dev:arm64 libsodium-dev:armhf)
 # The CAN tests (label vcan): real SocketCAN on vcan0, inside User-Mode Linux where the host
 # kernel has no CAN (tests/vcan/), can-utils for candump/cangen/cansend.
 packages+=(user-mode-linux kmod can-utils iproute2)
@@ -29,5 +32,9 @@ if [ "$(id -u)" -ne 0 ]; then
   sudo_cmd=(sudo)
 fi
 export DEBIAN_FRONTEND=noninteractive
+# The :arm64/:armhf packages need their architectures known to dpkg (before apt-get update).
+for arch in arm64 armhf; do
+  dpkg --print-foreign-architectures | grep -qx "$arch" || "${sudo_cmd[@]}" dpkg --add-architecture "$arch"
+done
 "${sudo_cmd[@]}" apt-get update -qq
 "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

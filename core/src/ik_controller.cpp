@@ -42,6 +42,38 @@ void IkController::start_at(const Vec6& q) noexcept {
 
 void IkController::request_stop() noexcept {
   if (phase_ == ControlPhase::Running) phase_ = ControlPhase::Stopping;
+  // A move has no reference to freeze: it stops on the joint brake, which from any sample of
+  // the profile ends before its goal (it decelerates at qdd_max >= the profile's F qdd_max).
+  if (phase_ == ControlPhase::Moving) phase_ = ControlPhase::Braking;
+  move_pending_ = false;
+}
+
+void IkController::request_move(const Vec6& to, double speed) noexcept {
+  move_to_ = to;
+  move_speed_ = speed;
+  move_pending_ = true;
+  phase_ = ControlPhase::Moving;
+}
+
+void IkController::move_step(ControllerOutput& out) noexcept {
+  const double Ts = cfg_.ik.Ts_s;
+  if (move_pending_) {
+    move_ = plan_joint_move(cfg_.robot, target_, move_to_, move_speed_, cfg_.move.jerk_max_rad_s3);
+    move_cycle_ = 0;
+    move_hold_ = static_cast<std::uint64_t>(std::ceil(cfg_.ik.predictor_delay_s / Ts - kDelaySnapCycles)) + kRestCycles;
+    move_pending_ = false;
+  }
+  ++move_cycle_;
+  const double t = static_cast<double>(move_cycle_) * Ts;
+  out.target_rad = move_.at(t);
+  // The command is the sampled profile's difference quotient: its speed is a mean of the
+  // profile's (<= F qd_max), its change a weighted mean of its acceleration (<= F qdd_max).
+  out.u_rad_s = (out.target_rad - target_) / Ts;
+  const double done_at = move_.duration() + static_cast<double>(move_hold_) * Ts;
+  if (t >= done_at - 1e-9 * Ts) {
+    out.move_done = true;
+    phase_ = ControlPhase::Running;
+  }
 }
 
 void IkController::request_brake() noexcept { phase_ = ControlPhase::Braking; }
@@ -88,7 +120,7 @@ void IkController::update_correction(const ControllerInput& in, ControllerOutput
 }
 
 void IkController::stop_bookkeeping(ControllerOutput& out) noexcept {
-  if (out.phase == ControlPhase::Running) return;
+  if (out.phase == ControlPhase::Running || out.phase == ControlPhase::Moving) return;
   ++stop_cycles_;
   bool still = true;
   for (int i = 0; i < kJoints; ++i) still = still && std::fabs(out.u_rad_s(i)) < stop_speed_rad_s_;
@@ -130,6 +162,8 @@ ControllerOutput IkController::update(const ControllerInput& in) noexcept {
     ik_in.r_d = in.r_d;
     ik_in.rd_dot = in.rd_dot;
     ik_in.has_reference = in.has_reference;
+  } else if (phase_ == ControlPhase::Moving) {
+    ik_in.has_reference = false;  // the IK runs for the diagnostics of the pose only
   } else {
     // Safe stop: the last reference used, at rest; with none used yet, hold the pose.
     ik_in.r_d = frozen_r_d_;
@@ -138,6 +172,8 @@ ControllerOutput IkController::update(const ControllerInput& in) noexcept {
   }
   const IkOutput o = ik_step(cfg_, ik_in, ik_);
   out.diag = o.diag;
+  // A move has no task reference by design; "no reference yet" would misreport it.
+  if (phase_ == ControlPhase::Moving) out.diag.status &= ~kNoReference;
   out.u_rad_s = o.u_rad_s;
   if (phase_ == ControlPhase::Braking) {
     const JointBox box = velocity_box(cfg_.robot, p.Ts_s, u_prev_);
@@ -148,10 +184,14 @@ ControllerOutput IkController::update(const ControllerInput& in) noexcept {
     have_frozen_ = true;
   }
 
-  // target_{k+1} = target_k + Ts u_k: with no delay the drive reproduces the integrator
-  // (1) exactly, and increments never accumulate in the drive.
   out.u_prev_rad_s = u_prev_;
-  out.target_rad = target_ + p.Ts_s * out.u_rad_s;
+  if (phase_ == ControlPhase::Moving) {
+    move_step(out);
+  } else {
+    // target_{k+1} = target_k + Ts u_k: with no delay the drive reproduces the integrator
+    // (1) exactly, and increments never accumulate in the drive.
+    out.target_rad = target_ + p.Ts_s * out.u_rad_s;
+  }
   target_ = out.target_rad;
   u_prev_ = out.u_rad_s;
   ++k_;

@@ -1,4 +1,5 @@
-// Encode/decode of the CMSR v1 reference datagram and its CRC-32. Bytes are
+// Encode/decode of the CMSR v1 reference datagram and its CRC-32, and of the v2 layout
+// without its tag. Bytes are
 // assembled with shifts so the result does not depend on the host's byte order.
 #include "cms/core/reference_datagram.hpp"
 
@@ -25,7 +26,7 @@ constexpr std::array<std::uint32_t, 256> kCrcTable = make_crc_table();
 static_assert(kCrcTable[1] == 0x77073096U && kCrcTable[255] == 0x2D02EF8DU, "CRC-32 table (zlib) mismatch");
 
 template <class U>
-void put_le(std::span<std::uint8_t, kRefDatagramSize> out, std::size_t off, U v) noexcept {
+void put_le(std::span<std::uint8_t> out, std::size_t off, U v) noexcept {
   for (std::size_t i = 0; i < sizeof(U); ++i) out[off + i] = static_cast<std::uint8_t>(v >> (8U * i));
 }
 
@@ -36,7 +37,7 @@ U get_le(std::span<const std::uint8_t> in, std::size_t off) noexcept {
   return v;
 }
 
-void put_vec6(std::span<std::uint8_t, kRefDatagramSize> out, std::size_t off, const Vec6& v) noexcept {
+void put_vec6(std::span<std::uint8_t> out, std::size_t off, const Vec6& v) noexcept {
   for (int i = 0; i < kTask; ++i) {
     put_le<std::uint64_t>(out, off + 8U * static_cast<std::size_t>(i), std::bit_cast<std::uint64_t>(v(i)));
   }
@@ -48,6 +49,24 @@ Vec6 get_vec6(std::span<const std::uint8_t> in, std::size_t off) noexcept {
     v(i) = std::bit_cast<double>(get_le<std::uint64_t>(in, off + 8U * static_cast<std::size_t>(i)));
   }
   return v;
+}
+
+//! Magic through rd_dot: the fields v1 and v2 share at the same offsets.
+void put_common(const RefDatagram& d, std::uint16_t version, std::span<std::uint8_t> out) noexcept {
+  for (std::size_t i = 0; i < kMagic.size(); ++i) out[kRefOffMagic + i] = kMagic[i];
+  put_le<std::uint16_t>(out, kRefOffVersion, version);
+  put_le<std::uint16_t>(out, kRefOffFlags, d.flags);
+  put_le<std::uint32_t>(out, kRefOffSequence, d.sequence);
+  put_le<std::uint64_t>(out, kRefOffTimestamp, d.sender_time_ns);
+  put_vec6(out, kRefOffRd, d.r_d);
+  put_vec6(out, kRefOffRdDot, d.rd_dot);
+}
+
+bool all_finite(const Vec6& a, const Vec6& b) noexcept {
+  for (int i = 0; i < kTask; ++i) {
+    if (!std::isfinite(a(i)) || !std::isfinite(b(i))) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -73,13 +92,7 @@ std::uint32_t crc32(std::span<const std::uint8_t> data) noexcept {
 }
 
 void encode_datagram(const RefDatagram& d, std::span<std::uint8_t, kRefDatagramSize> out) noexcept {
-  for (std::size_t i = 0; i < kMagic.size(); ++i) out[kRefOffMagic + i] = kMagic[i];
-  put_le<std::uint16_t>(out, kRefOffVersion, kRefVersion);
-  put_le<std::uint16_t>(out, kRefOffFlags, d.flags);
-  put_le<std::uint32_t>(out, kRefOffSequence, d.sequence);
-  put_le<std::uint64_t>(out, kRefOffTimestamp, d.sender_time_ns);
-  put_vec6(out, kRefOffRd, d.r_d);
-  put_vec6(out, kRefOffRdDot, d.rd_dot);
+  put_common(d, kRefVersion, out);
   put_le<std::uint32_t>(out, kRefOffCrc, crc32(std::span<const std::uint8_t>(out.data(), kRefOffCrc)));
 }
 
@@ -96,14 +109,48 @@ DatagramError decode_datagram(std::span<const std::uint8_t> bytes, RefDatagram& 
   if (get_le<std::uint32_t>(bytes, kRefOffCrc) != crc32(bytes.first(kRefOffCrc))) return DatagramError::BadCrc;
   const Vec6 r = get_vec6(bytes, kRefOffRd);
   const Vec6 rd = get_vec6(bytes, kRefOffRdDot);
-  for (int i = 0; i < kTask; ++i) {
-    if (!std::isfinite(r(i)) || !std::isfinite(rd(i))) return DatagramError::NonFinite;
-  }
+  if (!all_finite(r, rd)) return DatagramError::NonFinite;
   out.flags = flags;
   out.sequence = get_le<std::uint32_t>(bytes, kRefOffSequence);
   out.sender_time_ns = get_le<std::uint64_t>(bytes, kRefOffTimestamp);
   out.r_d = r;
   out.rd_dot = rd;
+  return DatagramError::None;
+}
+
+std::uint16_t datagram_version(std::span<const std::uint8_t> bytes) noexcept {
+  if (bytes.size() < kRefOffFlags) return 0;
+  for (std::size_t i = 0; i < kMagic.size(); ++i) {
+    if (bytes[kRefOffMagic + i] != kMagic[i]) return 0;
+  }
+  return get_le<std::uint16_t>(bytes, kRefOffVersion);
+}
+
+void encode_datagram_v2_body(const RefDatagram& d, std::uint64_t wall_time_ns,
+                             std::span<std::uint8_t, kRefV2DatagramSize> out) noexcept {
+  put_common(d, kRefVersion2, out);
+  put_le<std::uint64_t>(out, kRefV2OffWallTime, wall_time_ns);
+  for (std::size_t i = kRefV2OffTag; i < kRefV2DatagramSize; ++i) out[i] = 0;
+}
+
+DatagramError decode_datagram_v2_body(std::span<const std::uint8_t> bytes, RefDatagram& out,
+                                      std::uint64_t& wall_time_ns) noexcept {
+  if (bytes.size() != kRefV2DatagramSize) return DatagramError::WrongSize;
+  for (std::size_t i = 0; i < kMagic.size(); ++i) {
+    if (bytes[kRefOffMagic + i] != kMagic[i]) return DatagramError::BadMagic;
+  }
+  if (get_le<std::uint16_t>(bytes, kRefOffVersion) != kRefVersion2) return DatagramError::BadVersion;
+  const auto flags = get_le<std::uint16_t>(bytes, kRefOffFlags);
+  if ((flags & static_cast<std::uint16_t>(~kRefKnownFlags)) != 0U) return DatagramError::UnknownFlags;
+  const Vec6 r = get_vec6(bytes, kRefOffRd);
+  const Vec6 rd = get_vec6(bytes, kRefOffRdDot);
+  if (!all_finite(r, rd)) return DatagramError::NonFinite;
+  out.flags = flags;
+  out.sequence = get_le<std::uint32_t>(bytes, kRefOffSequence);
+  out.sender_time_ns = get_le<std::uint64_t>(bytes, kRefOffTimestamp);
+  out.r_d = r;
+  out.rd_dot = rd;
+  wall_time_ns = get_le<std::uint64_t>(bytes, kRefV2OffWallTime);
   return DatagramError::None;
 }
 

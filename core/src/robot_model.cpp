@@ -42,6 +42,14 @@ ControllerConfig paper_default() noexcept {
   k.predictor_filter_s = 0.1;             // [CAL] measured on paper-sec5 with a wrong d^ (docs/IK.md)
   k.following_error_rad = deg2rad(1.0);   // [CAL]: the robot data give no window; CiA 402 practice
   k.following_error_time_s = 0.1;
+
+  MoveParams& mv = c.move;
+  mv.speed = 0.3;  // [CAL] a person aboard: well below the robot's limits
+  mv.jerk_max_rad_s3 = 2.0 * m.qdd_max_rad_s2;  // [CAL] full acceleration reached in 0.5 s
+  mv.pose_margin_rad = deg2rad(2.0);           // [CAL]
+  mv.at_pose_rad = deg2rad(0.05);              // [CAL] a few encoder counts' worth above noise
+  mv.start_rad = paper_q0();
+  mv.park_rad = deg6(0, -60, 70, 0, -10, 0);   // [CAL] cabin low and level, inside every range
   return c;
 }
 

@@ -47,6 +47,10 @@ struct StreamSettings {
   int hold_after_missed_cycles = 3;       //!< reference-stream.md: hold r_d after 3 missed cycles
   double stream_timeout_s = 0.5;          //!< no valid sample this long -> rest and exit
   double start_timeout_s = 30.0;          //!< no first sample this long -> exit
+  //! Key of the authenticated v2 stream (docs/reference-stream.md): a file of 64 hex
+  //! digits, mode 0600 or stricter. Empty = no key: v1 only, loopback only.
+  std::array<char, 256> key_file{};
+  double max_clock_skew_s = 0.5;          //!< v2: |sender wall time - CLOCK_REALTIME| allowed
 };
 
 struct AppConfig {

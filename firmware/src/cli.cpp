@@ -5,6 +5,7 @@
 #include "option_scan.hpp"
 
 #include "config_command.hpp"
+#include "move_command.hpp"
 #include "number_text.hpp"
 #include "run_command.hpp"
 #include "scenarios.hpp"
@@ -60,28 +61,11 @@ Failure usage_error(const std::string& what) {
 //! Numbers only: the range is checked against the effective configuration's
 //! limits (check_start_pose), which --config may change.
 Outcome<core::Vec6> parse_start_deg(std::string_view text) {
-  std::vector<std::string_view> fields;
-  for (std::size_t start = 0;;) {
-    const std::size_t comma = text.find(',', start);
-    fields.push_back(trim_blanks(text.substr(start, comma == std::string_view::npos ? comma : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  if (fields.size() != static_cast<std::size_t>(core::kJoints)) {
-    return usage_error(cat("--start-deg '", text, "' has ", std::to_string(fields.size()),
-                           " values, expected 6 comma-separated angles in degrees (A1..A6)"));
-  }
-  core::Vec6 q = core::Vec6::Zero();
-  for (int i = 0; i < core::kJoints; ++i) {
-    const std::string_view field = fields[static_cast<std::size_t>(i)];
-    const std::string j = std::to_string(i + 1);
-    double deg = 0.0;
-    if (parse_double(field, deg) != NumberParse::Ok) {
-      return usage_error(
-          cat("--start-deg value ", j, " '", field, "' is not a finite number, expected an angle in degrees"));
-    }
-    q(i) = core::deg2rad(deg);
-  }
+  double rad[core::kJoints];
+  std::string why;
+  if (!parse_degrees6(text, rad, why)) return usage_error(cat("--start-deg '", text, "' ", why));
+  core::Vec6 q;
+  for (int i = 0; i < core::kJoints; ++i) q(i) = rad[i];
   return q;
 }
 
@@ -215,6 +199,8 @@ std::string main_help() {
              "                            run the IK in real time (every Ts) on the simulated drive; log, summary\n"
              "  cms-ik run --drive can --iface IFACE [options]\n"
              "                            the same on six CANopen CiA 402 drives over SocketCAN\n"
+             "  cms-ik move --drive sim|can --to start|park|A1,...,A6 [--speed F] [options]\n"
+             "                            a jerk-limited joint-space move to a pose (start, park) on the same loop\n"
              "  cms-ik config --dump       print the effective configuration (JSON; --config FILE, --check FILE)\n"
              "  cms-ik --help              show this text\n"
              "  cms-ik --version           print the version\n"
@@ -317,12 +303,13 @@ int run_cli(std::span<const std::string_view> args, std::FILE* out, std::FILE* e
   }
   if (cmd == "simulate") return run_simulate(args.subspan(1), out, err);
   if (cmd == "run") return run_run_cli(args.subspan(1), out, err);
+  if (cmd == "move") return run_move_cli(args.subspan(1), out, err);
   if (cmd == "config") return run_config_command(args.subspan(1), out, err);
   if (cmd.substr(0, 1) == "-") {
     std::fprintf(err, "cms-ik: unknown option '%s', expected 'simulate', 'run', --help or --version\n",
                  std::string(cmd).c_str());
   } else {
-    std::fprintf(err, "cms-ik: unknown command '%s', expected 'simulate', 'run' or 'config' (see cms-ik --help)\n",
+    std::fprintf(err, "cms-ik: unknown command '%s', expected 'simulate', 'run', 'move' or 'config' (see cms-ik --help)\n",
                  std::string(cmd).c_str());
   }
   return kExitUsage;

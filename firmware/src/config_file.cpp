@@ -34,11 +34,12 @@ using nlohmann::json;
 // These sizes are the reminder (x86-64 / AArch64 layout).
 static_assert(sizeof(core::RobotModel) == 528, "RobotModel changed: update visit_config() and identical()");
 static_assert(sizeof(core::IkParams) == 160, "IkParams changed: update visit_config() and identical()");
+static_assert(sizeof(core::MoveParams) == 176, "MoveParams changed: update visit_config() and identical()");
 static_assert(sizeof(SimDriveSettings) == 16, "SimDriveSettings changed: update visit_config() and identical()");
 static_assert(sizeof(CanDriveSettings) == 200, "CanDriveSettings changed: update visit_config() and identical()");
 static_assert(sizeof(LoopSettings) == 32, "LoopSettings changed: update visit_config() and identical()");
-static_assert(sizeof(StreamSettings) == 152, "StreamSettings changed: update visit_config() and identical()");
-static_assert(sizeof(AppConfig) == 1088, "AppConfig changed: update visit_config() and identical()");
+static_assert(sizeof(StreamSettings) == 416, "StreamSettings changed: update visit_config() and identical()");
+static_assert(sizeof(AppConfig) == 1536, "AppConfig changed: update visit_config() and identical()");
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 //! Largest file accepted: a complete dump is about 2 kB; anything this big is not a config.
@@ -251,6 +252,16 @@ void visit_config(Cfg& c, V& v) {
   v.numbers("zero_offset_counts", cd.zero_offset_counts.data(), Items::Joints, kAnyFinite);
   v.end();
 
+  auto& mv = c.controller.move;
+  v.begin("move");
+  v.real("speed", mv.speed, kOpenClosedUnit);
+  v.numbers("jerk_max_rad_s3", mv.jerk_max_rad_s3.data(), Items::Joints, kPositive);
+  v.real("pose_margin_rad", mv.pose_margin_rad, kNonNegative);
+  v.real("at_pose_rad", mv.at_pose_rad, kPositive);
+  v.numbers("start_rad", mv.start_rad.data(), Items::Joints, kJointRange);
+  v.numbers("park_rad", mv.park_rad.data(), Items::Joints, kJointRange);
+  v.end();
+
   v.begin("loop");
   v.integer("max_consecutive_overruns", l.max_consecutive_overruns, kAtLeastOne);
   v.integer("rt_priority", l.rt_priority, kRtPriority);
@@ -267,10 +278,12 @@ void visit_config(Cfg& c, V& v) {
   v.integer("hold_after_missed_cycles", s.hold_after_missed_cycles, kAtLeastOne);
   v.real("stream_timeout_s", s.stream_timeout_s, kPositive);
   v.real("start_timeout_s", s.start_timeout_s, kPositive);
+  v.file_path("key_file", s.key_file);
+  v.real("max_clock_skew_s", s.max_clock_skew_s, kPositive);
   v.end();
 }
 
-constexpr const char* kSections[] = {"robot", "ik", "sim_drive", "can_drive", "loop", "stream"};
+constexpr const char* kSections[] = {"robot", "ik", "move", "sim_drive", "can_drive", "loop", "stream"};
 
 // ---------------------------------------------------------------- JSON text -> DOM
 
@@ -498,6 +511,19 @@ class Reader {
     std::copy(v.begin(), v.end(), x.begin());
   }
 
+  //! A file name; whether the file exists and is a good key is checked when it is used.
+  void file_path(const char* key, std::array<char, 256>& x) {
+    const json* j = find(key);
+    if (j == nullptr) return;
+    const std::string v = j->is_string() ? j->get<std::string>() : std::string();
+    if (!j->is_string() || v.size() >= x.size() || v.find('\0') != std::string::npos) {
+      error = key_msg(path(key), shown(*j), "must be a file name of at most 255 bytes, or \"\" for none");
+      return;
+    }
+    x.fill('\0');
+    std::copy(v.begin(), v.end(), x.begin());
+  }
+
   void task_split(const char* key) {
     const json* j = find(key);
     if (j == nullptr) return;
@@ -585,6 +611,10 @@ class Dumper {
     // dump() escapes; a non-UTF-8 byte (never valid here) must not throw.
     entry(key, json(std::string(x.data(), n)).dump(-1, ' ', false, json::error_handler_t::replace));
   }
+  void file_path(const char* key, const std::array<char, 256>& x) {
+    const std::size_t n = static_cast<std::size_t>(std::find(x.begin(), x.end(), '\0') - x.begin());
+    entry(key, json(std::string(x.data(), n)).dump(-1, ' ', false, json::error_handler_t::replace));
+  }
   void task_split(const char* key) {
     entry(key, cat("{\"primary\": ", strings(kPrimary), ", \"secondary\": ", strings(kSecondary), "}"));
   }
@@ -661,6 +691,11 @@ class Validator {
     if (!ok) error = key_msg(path(key), json(text).dump(-1, ' ', false, json::error_handler_t::replace),
                              address_rule(allow_empty));
   }
+  void file_path(const char* key, const std::array<char, 256>& x) {
+    if (error.empty() && std::find(x.begin(), x.end(), '\0') == x.end()) {
+      error = key_msg(path(key), "(unterminated)", "must be a file name of at most 255 bytes, or \"\" for none");
+    }
+  }
   void task_split(const char* /*key*/) {}
 
  private:
@@ -714,6 +749,19 @@ std::string cross_check(const AppConfig& c) {
     return key_msg("ik.predictor_delay_s", number_text(k.predictor_delay_s),
                    cat("must be <= ", std::to_string(core::kMaxPredictorDelayCycles), " cycles of ik.Ts_s = ",
                        number_text(max_model), " s (the predictor's target history)"));
+  }
+  // The configured poses are moves' goals: inside every range by the margin, as --to checks.
+  const core::MoveParams& mv = c.controller.move;
+  for (const auto& [key, pose] : {std::pair{"move.start_rad", &mv.start_rad}, std::pair{"move.park_rad", &mv.park_rad}}) {
+    for (int i = 0; i < core::kJoints; ++i) {
+      const double lo = m.q_min_rad(i) + mv.pose_margin_rad;
+      const double hi = m.q_max_rad(i) - mv.pose_margin_rad;
+      if (!((*pose)(i) >= lo && (*pose)(i) <= hi)) {
+        return key_msg(cat(key, "[", std::to_string(i), "]"), number_text((*pose)(i)),
+                       cat("must be in [", number_text(lo), ", ", number_text(hi),
+                           "] rad: the joint's range less move.pose_margin_rad"));
+      }
+    }
   }
   const CanDriveSettings& cd = c.can_drive;
   const double hb_period_s = 1e-3 * cd.heartbeat_period_ms;
@@ -863,11 +911,18 @@ bool identical(const AppConfig& a, const AppConfig& b) {
          a.loop.rt_priority == b.loop.rt_priority && a.loop.cpu == b.loop.cpu &&
          a.loop.log_ring_capacity == b.loop.log_ring_capacity &&
          same(a.loop.stop_speed_rad_s, b.loop.stop_speed_rad_s) &&
-         same(a.loop.stop_timeout_s, b.loop.stop_timeout_s) && same(a.stream.bind_address, b.stream.bind_address) &&
+         same(a.loop.stop_timeout_s, b.loop.stop_timeout_s) &&
+         same(a.controller.move.speed, b.controller.move.speed) &&
+         same(a.controller.move.jerk_max_rad_s3, b.controller.move.jerk_max_rad_s3) &&
+         same(a.controller.move.pose_margin_rad, b.controller.move.pose_margin_rad) &&
+         same(a.controller.move.at_pose_rad, b.controller.move.at_pose_rad) &&
+         same(a.controller.move.start_rad, b.controller.move.start_rad) &&
+         same(a.controller.move.park_rad, b.controller.move.park_rad) && same(a.stream.bind_address, b.stream.bind_address) &&
          a.stream.port == b.stream.port && same(a.stream.allowed_peer, b.stream.allowed_peer) &&
          a.stream.hold_after_missed_cycles == b.stream.hold_after_missed_cycles &&
          same(a.stream.stream_timeout_s, b.stream.stream_timeout_s) &&
-         same(a.stream.start_timeout_s, b.stream.start_timeout_s);
+         same(a.stream.start_timeout_s, b.stream.start_timeout_s) && same(a.stream.key_file, b.stream.key_file) &&
+         same(a.stream.max_clock_skew_s, b.stream.max_clock_skew_s);
 }
 
 }  // namespace cms::app

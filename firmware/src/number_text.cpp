@@ -2,6 +2,8 @@
 // the %.17g printer: what makes logs exact and diagnostics precise.
 #include "number_text.hpp"
 
+#include "cms/core/robot_model.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -46,6 +48,33 @@ std::string_view trim_blanks(std::string_view s) noexcept {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
   while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
   return s;
+}
+
+bool parse_degrees6(std::string_view text, double (&rad)[6], std::string& why) {
+  std::string_view fields[6];
+  std::size_t n = 0;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = text.find(',', start);
+    const std::string_view f = trim_blanks(text.substr(start, comma == std::string_view::npos ? comma : comma - start));
+    if (n < 6) fields[n] = f;
+    ++n;
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  if (n != 6) {
+    why = "has " + std::to_string(n) + " values, expected 6 comma-separated angles in degrees (A1..A6)";
+    return false;
+  }
+  for (std::size_t i = 0; i < 6; ++i) {
+    double deg = 0.0;
+    if (parse_double(fields[i], deg) != NumberParse::Ok) {
+      why = "value " + std::to_string(i + 1) + " '" + std::string(fields[i]) +
+            "' is not a finite number, expected an angle in degrees";
+      return false;
+    }
+    rad[i] = core::deg2rad(deg);
+  }
+  return true;
 }
 
 }  // namespace cms::app

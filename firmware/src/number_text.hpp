@@ -22,4 +22,8 @@ std::string format_double(double x);
 //! Remove leading and trailing spaces and tabs.
 std::string_view trim_blanks(std::string_view s) noexcept;
 
+//! Six comma-separated finite angles in degrees (A1..A6) to radians. False with `why` set to
+//! what is wrong ("has 5 values", "value 3 'x' is not a finite number"); ranges are the caller's.
+bool parse_degrees6(std::string_view text, double (&rad)[6], std::string& why);
+
 }  // namespace cms::app

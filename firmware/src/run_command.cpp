@@ -26,10 +26,11 @@ namespace cms::app {
 namespace {
 
 constexpr OptionSpec kOptions[] = {
-    {"--udp", "[ADDR:]PORT"},    {"--config", "FILE.json"},
+    {"--udp", "[ADDR:]PORT"},    {"--udp-key", "FILE"},    {"--config", "FILE.json"},
     {"--drive", "KIND"},         {"--iface", "IFACE"},     {"--scenario", "NAME"},   {"--reference", "FILE.csv"}, {"--duration", "S"},
     {"--delay", "S"},            {"--predictor-delay", "S"}, {"--log", "FILE.csv"},    {"--summary", "FILE.json"},  {"--realtime", ""},
     {"--realtime-required", ""}, {"--priority", "N"},      {"--cpu", "N"},              {"--max-overruns", "N"},
+    {"--approach", ""},          {"--park", ""},           {"--sim-start-deg", "A1,...,A6"},
     {"--no-compensation", ""},   {"--quiet", ""},          {"--help", ""},
 };
 
@@ -117,6 +118,13 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
       Outcome<StreamSettings> endpoint = parse_udp_endpoint(std::string(value), StreamSettings{});
       if (!endpoint) return usage_error(endpoint.error());
       o.udp = std::string(value);
+    } else if (name == "--udp-key") {
+      // Read (and its mode checked) when the stream opens, before anything moves.
+      if (value.empty() || value.size() >= StreamSettings{}.key_file.size()) {
+        return usage_error(cat("--udp-key '", value, "' is not a file name, expected --udp-key FILE (1..",
+                               std::to_string(StreamSettings{}.key_file.size() - 1), " bytes)"));
+      }
+      o.udp_key = std::string(value);
     } else if (name == "--duration") {
       Outcome<double> d = parse_seconds(name, value, 0.0, false, kMaxDuration_s);
       if (!d) return fail(d.error());
@@ -153,6 +161,15 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
       Outcome<int> n = parse_int(name, value, 1, kMaxOverrunsLimit, "a count of consecutive missed deadlines");
       if (!n) return fail(n.error());
       o.max_overruns = n.value();
+    } else if (name == "--approach") {
+      o.approach = true;
+    } else if (name == "--park") {
+      o.park = true;
+    } else if (name == "--sim-start-deg") {
+      double rad[core::kJoints];
+      std::string why;
+      if (!parse_degrees6(value, rad, why)) return usage_error(cat("--sim-start-deg '", value, "' ", why));
+      o.sim_start_deg = std::string(value);
     } else if (name == "--no-compensation") {
       o.compensation = false;
     } else if (name == "--quiet") {
@@ -165,6 +182,9 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
   if (!o.drive) return usage_error("--drive is required, expected --drive sim or --drive can --iface IFACE");
   if (*o.drive == "can" && !o.iface) return usage_error("--drive can needs --iface IFACE, e.g. --iface can0");
   if (*o.drive != "can" && o.iface) return usage_error("--iface applies only with --drive can");
+  if (*o.drive == "can" && o.sim_start_deg) {
+    return usage_error("--sim-start-deg places the simulated arm; with --drive can the robot is where it is");
+  }
   if (*o.drive == "can" && o.delay_s) {
     return usage_error("--delay sets the simulated drive's plant delay; with --drive can the robot has its own");
   }
@@ -175,6 +195,7 @@ Outcome<RunOptions> parse_run_options(std::span<const std::string_view> args) {
     return usage_error(cat("--udp and ", o.scenario ? "--scenario" : "--reference",
                            " are mutually exclusive, expected one reference source"));
   }
+  if (o.udp_key && !o.udp) return usage_error("--udp-key applies only with --udp [ADDR:]PORT");
   if ((o.priority || o.cpu) && !(o.realtime || o.realtime_required)) {
     return usage_error(cat(o.priority ? "--priority" : "--cpu", " applies only with --realtime or --realtime-required"));
   }
@@ -237,7 +258,7 @@ std::string run_help() {
   h += help_line("--scenario", cat("built-in scenario (default: ", kDefaultScenario,
                                    "); cms-ik simulate --list-scenarios names them"));
   h += help_line("--reference", "recorded trajectory CSV, the format of cms-ik simulate --help");
-  h += help_line("--udp", cat("live stream of CMSR datagrams (shared/design/reference-stream.md) on\n"
+  h += help_line("--udp", cat("live stream of CMSR datagrams (docs/reference-stream.md) on\n"
                               "ADDR:PORT, ADDR a numeric IPv4 address (default 127.0.0.1). The arm holds\n"
                               "still until the first valid sample; r_d is held after ",
                               std::to_string(app.stream.hold_after_missed_cycles), " cycles without one;\n"
@@ -245,7 +266,16 @@ std::string run_help() {
                               " s without one the run stops at rest (exit 4), and without a first\n"
                               "sample within ", fmt("%g", app.stream.start_timeout_s),
                               " s it ends (exit 5). Runs until then unless --duration.\n"
-                              "Drops are counted per reason in the summary (reference_input)"));
+                              "Drops are counted per reason in the summary (reference_input).\n"
+                              "Without a key: unsigned version 1 datagrams, and only on 127.0.0.0/8"));
+  h += help_line("--udp-key", cat("key of the authenticated stream (default: stream.key_file, none): a file\n"
+                                  "of 64 hex digits (32 bytes), mode 0600 or stricter (else exit 2). With a\n"
+                                  "key only version 2 datagrams count: HMAC-SHA-256 tag valid, sequence newer\n"
+                                  "than the last accepted, sender wall-clock time within ",
+                                  fmt("%g", app.stream.max_clock_skew_s), " s\n"
+                                  "(stream.max_clock_skew_s) of this host's CLOCK_REALTIME (keep both on NTP/PTP);\n"
+                                  "version 1 is refused (version_not_allowed). Required for an ADDR outside\n"
+                                  "127.0.0.0/8. tools/send_reference.py --key FILE signs"));
   h += "Run:\n";
   h += help_line("--duration",
                  cat("seconds of reference to follow before the final stop, > 0 and <= ", fmt("%g", kMaxDuration_s),
@@ -254,6 +284,14 @@ std::string run_help() {
   h += help_line("--max-overruns", cat("consecutive overruns that stop the run (default: ",
                                        std::to_string(loop.max_consecutive_overruns), ")"));
   h += help_line("--no-compensation", "switch off the locked-joint compensation of eq. (10) (default: on)");
+  h += "Poses (joint-space moves as cms-ik move makes them; cms-ik move --help):\n";
+  h += help_line("--approach", cat("when the arm is not at the start pose (move.start_rad, within ",
+                                   fmt("%g", core::rad2deg(cfg.move.at_pose_rad)),
+                                   " deg per joint),\nmove there first, then follow the reference from its t = 0"));
+  h += help_line("--park", "after the final stop at rest of a completed run (or an ended --udp stream),\n"
+                           "move to the park pose (move.park_rad); not after a signal or a fault");
+  h += help_line("--sim-start-deg", "where the simulated arm starts, A1..A6 in degrees (default: the\n"
+                                    "scenario's start; --drive sim only)");
   h += "Real time:\n";
   h += help_line("--realtime",
                  cat("mlockall(MCL_CURRENT|MCL_FUTURE), prefault ", std::to_string(kStackPrefaultBytes / 1024),
@@ -273,7 +311,7 @@ std::string run_help() {
                  "(bit i-1 = joint i measured; unmeasured joints are nan and the cycle brakes),\n"
                  "ref_state (0 waiting, 1 streaming, 2 holding, 3 timed out, 4 never started),\n"
                  "stop_phase (0 following, 1 the IK's safe stop, 2 joint brake: u is the brake,\n"
-                 "the other columns the IK's for that pose), meas_predicted_mask (CAN: joints whose\n"
+                 "the other columns the IK's for that pose, 3 a joint-space move), meas_predicted_mask (CAN: joints whose\n"
                  "TPDO was missing, reported at their last target), bus_tx_frames, bus_rx_frames,\n"
                  "bus_dropped_frames, bus_error_frames (cumulative; 0 with --drive sim),\n"
                  "qhat1_rad..qhat6_rad (the predicted state the IK ran on), ferr_max_rad (max\n"

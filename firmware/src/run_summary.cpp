@@ -220,8 +220,12 @@ std::string summary_json(const RunSummary& s) {
   field("compute_us", cat("{\"median\": ", json_number_or_null(f.compute.median_us), ", \"p99\": ",
                           json_number_or_null(f.compute.p99_us), ", \"max\": ", json_number_or_null(f.compute.max_us), "}"));
   std::string ref = "{\"kind\": ";
-  ref += in.scenario.empty() ? cat(json_string("csv"), ", \"file\": ", json_string(in.reference_file))
-                             : cat(json_string("scenario"), ", \"name\": ", json_string(in.scenario));
+  if (!in.move_to.empty()) {
+    ref += cat(json_string("move"), ", \"to\": ", json_string(in.move_to));
+  } else {
+    ref += in.scenario.empty() ? cat(json_string("csv"), ", \"file\": ", json_string(in.reference_file))
+                               : cat(json_string("scenario"), ", \"name\": ", json_string(in.scenario));
+  }
   ref += cat(", \"rejected_samples\": ", count(f.ref_rejected_samples), "}");
   field("reference", ref);
   std::string bits = "{";
@@ -256,7 +260,9 @@ Outcome<Done> write_summary_json(const RunSummary& s, const std::string& path) {
 void print_summary(const RunSummary& s, std::FILE* out) {
   const RunInfo& in = s.info;
   const RunFigures& f = s.figures;
-  const std::string source = in.scenario.empty() ? cat("reference ", in.reference_file) : cat("scenario ", in.scenario);
+  const std::string source = !in.move_to.empty() ? cat("move to ", in.move_to)
+                             : in.scenario.empty() ? cat("reference ", in.reference_file)
+                                                   : cat("scenario ", in.scenario);
   std::fprintf(out, "%s: %s, %llu cycles of %.0f ms (%.3f s), compensation %s, scaling %s: %s\n",
                in.tool.c_str(), source.c_str(), static_cast<unsigned long long>(f.cycles), in.Ts_s * 1e3, f.duration_s,
                in.compensation ? "on" : "off", core::scaling_policy_name(in.scaling), f.exit_reason.c_str());

@@ -28,6 +28,7 @@ struct RunInfo {
   std::string compute_what = "ik_step";   //!< what compute_us timed (cms-ik run: the whole cycle)
   std::string scenario;        //!< empty when the reference came from a file
   std::string reference_file;  //!< empty for a scenario
+  std::string move_to;         //!< cms-ik move: the goal as given (then no scenario, no file)
   bool compensation = true;
   core::ScalingPolicy scaling = core::ScalingPolicy::IncrementScaling;
   double Ts_s = 0.0;

@@ -23,6 +23,10 @@ Reads the trace (what was on the wire, independent of the controller's own log) 
                   last operation-enabled RPDO1 on the wire; and that cycle is at or after the
                   fault time (S s after the first SYNC on the wire, cms-host-sim's time base)
                   minus two cycles
+  --move-to-deg A1,...,A6   a joint-space move (cms-ik move, run --approach/--park) to that pose: the
+                  last operation-enabled RPDO1 batch is the goal (one count); every joint that
+                  moves passes half its distance, and arrives (within one count of the goal), within
+                  one period of the others (the move is time-synchronised, on one line)
   --quiet-from S --run-log CSV [--quiet-deg-s V]
                   the arm is quiet: every target step on the wire from the log's t_s >= S on, while
                   following (stop_phase 0), is below V deg/s (default 1). The wire's k-th
@@ -423,6 +427,61 @@ def check_run_log(frames, base, cfg, log_path, summary_path, fault_at, fault_tex
             report.append(f"fault injected at {t_fault:.6f}: the log's last cycle is {t_wire - t_fault:+.3f} s from it")
 
 
+def check_move(frames, base, cfg, goal_deg, rows, problems, report):
+    import math
+    cd = cfg["can_drive"]
+    goal = [math.radians(float(x)) for x in goal_deg.split(",")]
+    want = target_counts(cd, goal)
+    enabled = [b for b in rpdo_batches(frames, base) if b[1] == 0x000F and len(b[2]) == 6]
+    if not enabled:
+        problems.append("move: no operation-enabled RPDO1 batch on the wire")
+        return
+    last = enabled[-1][2]
+    if any(abs(last[n] - want[n]) > 1 for n in NODES):
+        problems.append(f"move: the last targets on the wire {last} are not the goal {want}")
+        return
+    # The move: with the run log, its last block of stop_phase 3 (the wire's k-th operation-enabled
+    # batch is the log's k-th cycle); without, back from the end to where the targets stood still.
+    start = len(enabled) - 1
+    if rows is not None:
+        phases = [int(r["stop_phase"]) for r in rows[:len(enabled)]]
+        if 3 not in phases:
+            problems.append("move: no cycle of the run log has stop_phase 3")
+            return
+        start = max(i for i, p in enumerate(phases) if p == 3)
+        begin = start
+        while begin > 0 and phases[begin - 1] == 3:
+            begin -= 1
+        begin = max(begin - 1, 0)  # the target the move left from
+    else:
+        begin = start
+        while begin > 0 and enabled[begin - 1][2] != enabled[begin][2]:
+            begin -= 1
+    src = enabled[begin][2]
+    half, arrive = {}, {}
+    for n in NODES:
+        d = want[n] - src[n]
+        if abs(d) <= 2:
+            continue
+        for k in range(begin, start + 1):
+            done = (enabled[k][2][n] - src[n]) / d
+            if n not in half and done >= 0.5:
+                half[n] = k
+            if n not in arrive and abs(enabled[k][2][n] - want[n]) <= 1:
+                arrive[n] = k
+    if not half:
+        problems.append("move: no joint moved toward the goal")
+        return
+    spread_half = max(half.values()) - min(half.values())
+    spread_arrive = max(arrive.values()) - min(arrive.values()) if len(arrive) == len(half) else None
+    if spread_half > 1 or spread_arrive is None or spread_arrive > 1:
+        problems.append(f"move: joints {sorted(half)} not in step: half-way at batches {half}, at the goal at {arrive}")
+    else:
+        report.append(f"move: {len(half)} joints moved {start - begin} periods to the goal, half-way within "
+                      f"{spread_half} and at the goal within {spread_arrive} period(s) of each other; the last "
+                      f"targets on the wire are the goal")
+
+
 def check_quiet(frames, base, cfg, log_path, from_s, deg_s, problems, report):
     import math
     rows = read_run_log(log_path, problems)
@@ -478,9 +537,10 @@ def main():
     ap.add_argument("--host-sim-out")
     ap.add_argument("--partial-log")
     ap.add_argument("--quiet-from", type=float, metavar="S")
+    ap.add_argument("--move-to-deg", metavar="A1,...,A6")
     ap.add_argument("--quiet-deg-s", type=float, default=1.0, metavar="V")
     a = ap.parse_args()
-    if a.run_log and not a.summary and a.quiet_from is None:
+    if a.run_log and not a.summary and a.quiet_from is None and not a.move_to_deg:
         ap.error("--run-log needs --summary")
     frames = parse(a.trace)
     problems, report = [], []
@@ -509,6 +569,10 @@ def main():
         if a.partial_log:
             with open(a.config or a.limits) as f:
                 check_partial_log(frames, a.node_base, json.load(f), a.partial_log, problems, report)
+        if a.move_to_deg:
+            rows = read_run_log(a.run_log, problems) if a.run_log else None
+            with open(a.config or a.limits) as f:
+                check_move(frames, a.node_base, json.load(f), a.move_to_deg, rows, problems, report)
         if a.quiet_from is not None:
             if not a.run_log:
                 ap.error("--quiet-from needs --run-log")

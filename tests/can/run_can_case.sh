@@ -35,7 +35,7 @@ iface=vcan0
 out="" cms_ik="" host_sim="" expect_exit="" sim_args="" run_args="" trace_args="" compare="" compare_until=""
 kill_at="" noise=0 replay="" replay_args="" sender="" signal_at="" signal_name=""
 msgs=() summary_checks=() cansends=()
-noise_gap=0.5 complete=0 fault_at="" phase=all vcan_env="" job_timeout=120
+noise_gap=0.5 complete=0 fault_at="" phase=all vcan_env="" job_timeout=120 command=run
 all_args=("$@")
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -44,6 +44,7 @@ while [ $# -gt 0 ]; do
     --job-timeout) job_timeout="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --cms-ik) cms_ik="$2"; shift 2 ;;
+    --command) command="$2"; shift 2 ;;  # cms-ik's subcommand: run (default) or move
     --host-sim) host_sim="$2"; shift 2 ;;
     --expect-exit) expect_exit="$2"; shift 2 ;;
     --expect-msg) msgs+=("$2"); shift 2 ;;
@@ -161,7 +162,7 @@ fi
 start=${EPOCHREALTIME//[!0-9]/}  # microseconds
 # In the background, so that a signal can reach it; its stdin stays /dev/null (vcan-env's).
 # shellcheck disable=SC2086
-"$cms_ik" run --drive can --iface "$iface" --log "$work/run.csv" --summary "$work/summary.json" $run_args \
+"$cms_ik" "$command" --drive can --iface "$iface" --log "$work/run.csv" --summary "$work/summary.json" $run_args \
   > "$work/run.out" 2> "$work/run.err" &
 run_pid=$!
 inject_pids=()

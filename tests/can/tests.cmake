@@ -41,7 +41,7 @@ set(_uml_strict "--config ${_can_dir}/uml-strict.json")
 #                  [TRACE <more can_trace.py checks>] [CASE_ARGS <more run_can_case.sh arguments>...]
 # (SENDER, SIGNAL_AT: run_can_case.sh's --sender and --signal-controller-at/--signal.)
 function(cms_add_can_case name)
-  cmake_parse_arguments(C "CYCLIC;NOISE" "EXIT;SIM;RUN;KILL_AT;SENDER;TRACE" "MSG;SUMMARY;REPLAY;SIGNAL_AT;CASE_ARGS" ${ARGN})
+  cmake_parse_arguments(C "CYCLIC;NOISE" "EXIT;SIM;RUN;KILL_AT;SENDER;TRACE;COMMAND" "MSG;SUMMARY;REPLAY;SIGNAL_AT;CASE_ARGS" ${ARGN})
   set(args --out "${_can_out}/${name}" --cms-ik $<TARGET_FILE:cms-ik> --host-sim $<TARGET_FILE:cms-host-sim>
            --expect-exit ${C_EXIT} --sim-args "${_sim_common} ${C_SIM}" --run-args "${_run_common} ${C_RUN}")
   foreach(m IN LISTS C_MSG)
@@ -82,6 +82,9 @@ function(cms_add_can_case name)
     list(GET C_SIGNAL_AT 0 _at)
     list(GET C_SIGNAL_AT 1 _sig)
     list(APPEND args --signal-controller-at ${_at} --signal ${_sig})
+  endif()
+  if(C_COMMAND)
+    list(APPEND args --command ${C_COMMAND})
   endif()
   list(APPEND args ${C_CASE_ARGS})
   # The run inside UML, the checks (Python, can_replay) on the host: run_can_case.sh --vcan-env.
@@ -140,3 +143,21 @@ if(CMS_VCAN_FAULT_MATRIX)
   # SIGTERM/SIGINT).
   include(${CMAKE_CURRENT_SOURCE_DIR}/can/stream_faults.cmake)
 endif()
+
+# Joint-space moves over the bus (cms-ik move; run --approach/--park): from the drives' start (the
+# paper's q0) to the park pose at F = 0.5, time-synchronised on one line and held at the goal,
+# checked from the trace; then a run that starts at the park pose, approaches the start pose,
+# follows Section V for 2 s, stops and parks again.
+set(_park_deg "0,-60,70,0,-10,0")
+cms_add_can_case(can_move_park EXIT 0 COMMAND move RUN "--to park --speed 0.5 ${_uml_allowance}" CYCLIC
+                 TRACE "--move-to-deg ${_park_deg} --run-log ${_can_out}/can_move_park/run.csv"
+                 SUMMARY "s['moves']['approach_done'] and s['safe_stop']['at_rest']"
+                         "s['constraint_violations'] == {'position': 0, 'velocity': 0, 'acceleration': 0}"
+                         "s['executed_constraint_violations'] == {'position': 0, 'velocity': 0, 'acceleration': 0}"
+                         "max(abs(a - b) for a, b in zip(s['final_q_rad'], [0, -1.0471975511965976, 1.2217304763960306, 0, -0.17453292519943295, 0])) < 1e-5")
+cms_add_can_case(can_run_approach_park EXIT 0 SIM "--start-deg ${_park_deg}"
+                 RUN "--scenario paper-sec5 --duration 2 --approach --park ${_uml_allowance}" CYCLIC
+                 TRACE "--move-to-deg ${_park_deg} --run-log ${_can_out}/can_run_approach_park/run.csv"
+                 SUMMARY "s['moves']['approach_done'] and s['moves']['park_done']"
+                         "s['constraint_violations'] == {'position': 0, 'velocity': 0, 'acceleration': 0}"
+                         "s['executed_constraint_violations'] == {'position': 0, 'velocity': 0, 'acceleration': 0}")

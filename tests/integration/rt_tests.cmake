@@ -12,3 +12,5 @@ cms_add_test(NAME test_rt_process LABEL integration SOURCES integration/test_rt_
              RUNS cms-ik)
 # The loop at the robot's delay with the predictor; the following-error stop (SimDrive lag injection).
 cms_add_test(NAME test_rt_delay LABEL integration SOURCES integration/test_rt_delay.cpp LIBS cms_app)
+# Joint-space moves on the loop (cms-ik move, run --approach/--park).
+cms_add_test(NAME test_rt_moves LABEL integration SOURCES integration/test_rt_moves.cpp LIBS cms_app)

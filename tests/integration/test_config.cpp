@@ -159,7 +159,9 @@ TEST_CASE("the built-in dump is paper_default() field by field") {
   CHECK(s.at("hold_after_missed_cycles") == a.stream.hold_after_missed_cycles);
   CHECK(same_number(s.at("stream_timeout_s"), a.stream.stream_timeout_s));
   CHECK(same_number(s.at("start_timeout_s"), a.stream.start_timeout_s));
-  CHECK(s.size() == 6);
+  CHECK(s.at("key_file") == std::string(a.stream.key_file.data()));
+  CHECK(same_number(s.at("max_clock_skew_s"), a.stream.max_clock_skew_s));
+  CHECK(s.size() == 8);
   const json& cd = j.at("can_drive");
   CHECK(cd.at("node_base") == a.can_drive.node_base);
   CHECK(cd.at("max_missing_tpdo") == a.can_drive.max_missing_tpdo);
@@ -173,7 +175,15 @@ TEST_CASE("the built-in dump is paper_default() field by field") {
   CHECK(cd.at("sign").size() == 6);
   CHECK(cd.at("zero_offset_counts").size() == 6);
   CHECK(cd.size() == 11);
-  CHECK(j.size() == 6);
+  const json& mv = j.at("move");
+  CHECK(same_number(mv.at("speed"), p.move.speed));
+  CHECK(same_numbers(mv.at("jerk_max_rad_s3"), p.move.jerk_max_rad_s3));
+  CHECK(same_number(mv.at("pose_margin_rad"), p.move.pose_margin_rad));
+  CHECK(same_number(mv.at("at_pose_rad"), p.move.at_pose_rad));
+  CHECK(same_numbers(mv.at("start_rad"), p.move.start_rad));
+  CHECK(same_numbers(mv.at("park_rad"), p.move.park_rad));
+  CHECK(mv.size() == 6);
+  CHECK(j.size() == 7);
 
   const cms::app::Outcome<AppConfig> back = cms::app::parse_config(cms::app::dump_config(AppConfig{}), "dump");
   REQUIRE_MESSAGE(static_cast<bool>(back), back.error());
@@ -214,6 +224,15 @@ TEST_CASE("dump -> parse is bit-identical also for awkward doubles") {
     c.stream.port = static_cast<std::uint16_t>(1000 + trial);
     c.stream.allowed_peer = {'1', '0', '.', '0', '.', '0', '.', '7', '\0'};
     if (trial == 1) m.head_offset_m = cms::core::Vec3(-0.0, 1e-300, 1e300);  // sign of zero, extremes
+    auto& mv = c.controller.move;
+    mv.speed = unit(rng) * 0.999 + 0.001;
+    for (int i = 0; i < 6; ++i) mv.jerk_max_rad_s3(i) = 1.0 / (0.01 + unit(rng));
+    mv.pose_margin_rad = 0.05 * unit(rng);  // < 0.1, the narrowest half range
+    mv.at_pose_rad = std::ldexp(1.0, -static_cast<int>(10 + trial % 20));
+    for (int i = 0; i < 6; ++i) {  // inside the random ranges by the margin
+      mv.start_rad(i) = 0.5 * (m.q_min_rad(i) + m.q_max_rad(i));
+      mv.park_rad(i) = m.q_min_rad(i) + (0.06 + 0.5 * unit(rng)) * (m.q_max_rad(i) - m.q_min_rad(i));
+    }
     REQUIRE_MESSAGE(static_cast<bool>(cms::app::validate(c)), cms::app::validate(c).error());
 
     const std::string text = cms::app::dump_config(c);
@@ -431,6 +450,14 @@ TEST_CASE("rejected: stream settings out of range and addresses that are not IPv
           {"key 'stream.allowed_peer' = \"10.0.0.300\": must be \"\" (any) or an IPv4 address"});
   refuses(with("stream", "allowed_peer", "\"" + std::string(70, '1') + "\""), {"key 'stream.allowed_peer'"});
   CHECK(static_cast<bool>(cms::app::parse_config(with("stream", "allowed_peer", "\"\""), "t.json")));
+  refuses(with("stream", "max_clock_skew_s", "0"), {"key 'stream.max_clock_skew_s' = 0: must be > 0"});
+  refuses(with("stream", "key_file", "5"), {"key 'stream.key_file' = 5: must be a file name"});
+  refuses(with("stream", "key_file", "\"" + std::string(300, 'k') + "\""), {"key 'stream.key_file'"});
+  {
+    auto keyed = cms::app::parse_config(with("stream", "key_file", "\"/etc/cms-ik/stream.key\""), "t.json");
+    REQUIRE(static_cast<bool>(keyed));
+    CHECK(std::string(keyed.value().stream.key_file.data()) == "/etc/cms-ik/stream.key");
+  }
   CHECK(static_cast<bool>(cms::app::parse_config(with("stream", "bind_address", "\"0.0.0.0\""), "t.json")));
 }
 
@@ -572,10 +599,25 @@ TEST_CASE("simulate: --start-deg is checked against the configured joint limits"
       cms_ik(dir, "simulate --config wide.json --start-deg 0,-20,70,0,20,0 --duration 1 --quiet");
   CHECK(inside.code == 0);
   CAPTURE(inside.err);
-  dir.write("narrow.json", with("robot", "q_max_rad", "[2.2689280275926285, -1.6, 1.361356816555577, 3.14, 1.01, 3.14]"));
+  // Narrower than the scenario's start: the configured poses are moved inside too (they are checked).
+  dir.write("narrow.json",
+            "{\"robot\": {\"q_max_rad\": [2.2689280275926285, -1.6, 1.361356816555577, 3.14, 1.01, 3.14]},"
+            " \"move\": {\"start_rad\": [0, -1.8, 1.2, 0, 0.3, 0], \"park_rad\": [0, -1.8, 1.2, 0, 0.3, 0]}}");
   const Result scen = cms_ik(dir, "simulate --config narrow.json --duration 1 --quiet");
   CHECK(scen.code == 2);
   CHECK(contains(scen.err, "the scenario's start pose: joint 2 (A2) = -90 deg is outside its range"));
+}
+
+TEST_CASE("move: the configured poses must lie inside the limits by the margin") {
+  cms::test::TempDir dir("cfgmove");
+  dir.write("park.json", with("move", "park_rad", "[0, -1.0, 1.35, 0, 0, 0]"));  // A3 77.3 deg > 78 - 2
+  const Result r = cms_ik(dir, "config --check park.json");
+  CHECK(r.code == 2);
+  CHECK(contains(r.err, "key 'move.park_rad[2]' = 1.35: must be in ["));
+  dir.write("speed.json", with("move", "speed", "1.5"));
+  const Result sp = cms_ik(dir, "config --check speed.json");
+  CHECK(sp.code == 2);
+  CHECK(contains(sp.err, "move.speed"));
 }
 
 TEST_CASE("run --config: a bad file is refused before anything moves; a good one is used") {

@@ -29,6 +29,11 @@ struct RigSetup {
   app::LoopSettings settings{};
   app::CycleReference* reference = nullptr;  //!< overrides the scenario when set
   hal::SimDriveConfig* drive_overrides = nullptr;  //!< fault injection etc.; Ts, limits, start, delay set here
+  std::optional<core::Vec6> q_start;                //!< where the simulated arm starts; none: the scenario's
+  std::optional<core::Vec6> approach_to;            //!< LoopWiring's moves
+  std::optional<core::Vec6> park_to;
+  bool follow = true;
+  double move_speed = 0.3;
 };
 
 class Rig {
@@ -43,7 +48,7 @@ class Rig {
     const hal::SimDriveConfig base = hal::sim_drive_config(cfg, q_start);
     dc.Ts_s = base.Ts_s;
     dc.limits = base.limits;
-    dc.q_start_rad = q_start;
+    dc.q_start_rad = s.q_start.value_or(q_start);
     dc.delay_s = s.delay_s;
     drive = std::make_unique<hal::SimDrive>(dc);
     clock = std::make_unique<app::FakeClock>(s.compute_ns, s.latency_ns);
@@ -57,6 +62,10 @@ class Rig {
     w.clock = clock.get();
     w.ring = ring.get();
     w.stop_signal = &stop;
+    w.approach_to = s.approach_to;
+    w.park_to = s.park_to;
+    w.follow = s.follow;
+    w.move_speed = s.move_speed;
     loop = std::make_unique<app::RtLoop>(w);
   }
 

@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -25,6 +26,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -454,4 +456,37 @@ TEST_CASE("tools/send_reference.py --wait-receiver gives up with exit 3 when nob
   }  // closed again: nobody is bound to it now
   CHECK(run_shell(kSender + " --quiet --duration 0.1 --wait-receiver 0.3 --port " + std::to_string(port) +
                   " 2> /dev/null") == 3);
+}
+
+TEST_CASE("open: outside 127.0.0.0/8 only with a key; a key makes the stream v2-only") {
+  StreamSettings any = patient();
+  std::strcpy(any.bind_address.data(), "0.0.0.0");
+  auto refused = UdpReference::open(any);
+  REQUIRE_FALSE(static_cast<bool>(refused));
+  CHECK(refused.error().find("0.0.0.0") != std::string::npos);
+  CHECK(refused.error().find("key") != std::string::npos);
+
+  StreamSettings other_loopback = patient();
+  std::strcpy(other_loopback.bind_address.data(), "127.0.0.2");
+  auto ok = open_or_fail(other_loopback);
+  CHECK_FALSE(ok->filter().authenticated());
+
+  const std::string key_path =
+      std::string(CMS_BINARY_DIR) + "/udp-reference-test-" + std::to_string(::getpid()) + ".key";
+  {
+    std::FILE* f = std::fopen(key_path.c_str(), "w");
+    REQUIRE(f != nullptr);
+    std::fputs("0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef\n", f);
+    std::fclose(f);
+  }
+  ::chmod(key_path.c_str(), 0600);
+  StreamSettings keyed = any;
+  std::strcpy(keyed.key_file.data(), key_path.c_str());
+  auto ref = open_or_fail(keyed);
+  CHECK(ref->filter().authenticated());
+  ::chmod(key_path.c_str(), 0644);
+  auto loose = UdpReference::open(keyed);
+  REQUIRE_FALSE(static_cast<bool>(loose));
+  CHECK(loose.error().find("0644") != std::string::npos);
+  std::remove(key_path.c_str());
 }

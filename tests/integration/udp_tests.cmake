@@ -3,6 +3,8 @@
 cms_add_test(NAME test_reference_datagram LABEL unit SOURCES unit/test_reference_datagram.cpp)
 cms_add_test(NAME test_stream_filter LABEL unit SOURCES unit/test_stream_filter.cpp support/alloc_counter.cpp
              LIBS cms_app)
+# The v2 stream's HMAC and key file against RFC 4231 and Python's hmac (label unit).
+cms_add_test(NAME test_udp_auth LABEL unit SOURCES unit/test_udp_auth.cpp LIBS cms_app sodium::sodium)
 find_package(Threads REQUIRED)
 # alloc_counter.cpp replaces the global allocator: this executable only.
 cms_add_test(NAME test_udp_reference LABEL integration
@@ -10,6 +12,10 @@ cms_add_test(NAME test_udp_reference LABEL integration
              HOST_ONLY)
 # End to end: the real cms-ik run --udp fed by the Python sender (about 3 s).
 cms_add_test(NAME test_udp_run LABEL integration SOURCES integration/test_udp_run.cpp LIBS cms_app RUNS cms-ik)
+# The authenticated stream end to end: one short keyed run (~1.5 s) per receiver rule, a mixed one,
+# and the refusals of a loose key file and of an unkeyed non-loopback bind.
+cms_add_test(NAME test_udp_auth_run LABEL integration SOURCES integration/test_udp_auth_run.cpp LIBS cms_app
+             RUNS cms-ik)
 
 # The IK's convergence after a jump of r_d, on the simulated drive over the real stream: a fixed
 # r_d 0.5 m short of the start pose in R, 0.3 s later 1 m beyond it in one sample. Within the

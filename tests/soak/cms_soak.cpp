@@ -2,7 +2,7 @@
 // cabin trajectories; checks limits per command, heap, RSS and per-cycle work, reports compute-time drift.
 //
 // Usage: cms_soak [--cycles N] [--seed S] [--json FILE] [--block N] [--rss-every N] [--rss-slack-pages N]
-//                 [--quantum RAD]
+//                 [--quantum RAD] [--sessions N [--session-s S]]
 // Exit 0: every check held; 1: a check failed (stderr says which); 2: bad usage.
 #include "alloc_counter.hpp"
 #include "soak_reference.hpp"
@@ -11,6 +11,7 @@
 #include "rt/cycle_record.hpp"
 #include "rt/fake_clock.hpp"
 #include "rt/rt_loop.hpp"
+#include "simulate.hpp"
 
 #include "cms/core/kinematics.hpp"
 #include "cms/core/robot_model.hpp"
@@ -48,6 +49,10 @@ struct Options {
   std::uint64_t rss_every = 10'000;  // cycles between RSS samples
   long rss_slack_pages = 2;
   double quantum_rad = 1e-6;  // the CAN drive's default encoder resolution (counts_per_rad 1e6)
+  //! Sessions as a rig runs them: approach the start pose, follow a fresh random reference for
+  //! session_s, stop, park; repeated. 0: one run of --cycles from the start pose.
+  std::uint64_t sessions = 0;
+  double session_s = 30.0;
 };
 
 bool parse_u64(const char* s, std::uint64_t& out) {
@@ -76,6 +81,10 @@ bool parse_args(int argc, char** argv, Options& o) {
       o.rss_every = n;
     } else if (a == "--quantum" && v != nullptr && std::strtod(v, nullptr) >= 0.0) {
       o.quantum_rad = std::strtod(v, nullptr);
+    } else if (a == "--sessions" && parse_u64(v, n) && n > 0) {
+      o.sessions = n;
+    } else if (a == "--session-s" && v != nullptr && std::strtod(v, nullptr) > 0.0) {
+      o.session_s = std::strtod(v, nullptr);
     } else if (a == "--rss-slack-pages" && parse_u64(v, n)) {
       o.rss_slack_pages = static_cast<long>(n);
     } else {
@@ -275,7 +284,7 @@ int main(int argc, char** argv) {
   Options opt;
   if (!parse_args(argc, argv, opt)) {
     std::fprintf(stderr, "usage: cms_soak [--cycles N] [--seed S] [--json FILE] [--block N] [--rss-every N] "
-                         "[--rss-slack-pages N] [--quantum RAD]\n");
+                         "[--rss-slack-pages N] [--quantum RAD] [--sessions N [--session-s S]]\n");
     return 2;
   }
   const auto wall0 = std::chrono::steady_clock::now();
@@ -283,8 +292,12 @@ int main(int argc, char** argv) {
   // ---- start-up: everything the run needs is built and touched here -------------------------------
   const core::ControllerConfig cfg = core::paper_default();
   const core::Vec6 q_start = core::paper_q0();
-  test::SoakReference reference(cfg, q_start, opt.seed);
-  hal::SimDriveConfig dc = hal::sim_drive_config(cfg, q_start);
+  const std::uint64_t session_cycles = app::cycle_count(opt.session_s, cfg.ik.Ts_s);
+  const std::uint64_t n_sessions = opt.sessions > 0 ? opt.sessions : 1;
+  if (opt.sessions > 0) opt.cycles = opt.sessions * session_cycles;  // following cycles in all
+  // In sessions, the arm starts at the park pose and every session approaches the start pose.
+  const core::Vec6 q_first = opt.sessions > 0 ? cfg.move.park_rad : q_start;
+  hal::SimDriveConfig dc = hal::sim_drive_config(cfg, q_first);
   dc.delay_s = app::SimDriveSettings{}.delay_s;  // the paper's plant delay
   dc.quantum_rad = opt.quantum_rad;
   dc.missing_from_cycle = static_cast<std::int64_t>(opt.cycles / 2);  // one lost measurement burst
@@ -296,13 +309,21 @@ int main(int argc, char** argv) {
   std::atomic<int> stop{0};
   app::LoopWiring w;
   w.controller = &cfg;
-  w.run_cycles = opt.cycles;
+  w.run_cycles = opt.sessions > 0 ? session_cycles : opt.cycles;
   w.drive = &drive;
-  w.reference = &reference;
   w.clock = clock.get();
   w.ring = ring.get();
   w.stop_signal = &stop;
-  app::RtLoop loop(w);
+  if (opt.sessions > 0) {
+    w.approach_to = cfg.move.start_rad;
+    w.park_to = cfg.move.park_rad;
+    w.move_speed = cfg.move.speed;
+  }
+  // The wrist (A4, A6) at each session's start and at the end of its following: whether the
+  // sessions wind it onto its stops (the 33 h soak without moves did).
+  std::vector<std::array<double, 4>> wrist(n_sessions, std::array<double, 4>{});
+  std::uint64_t sessions_ok = 0;
+  test::SoakReference::Stats rs{};
 
   Checker checker;
   checker.m = &cfg.robot;
@@ -313,7 +334,9 @@ int main(int argc, char** argv) {
   std::uint64_t plant_cycle = 0;
   WorkStats work;
   StatusSeen seen;
-  const std::size_t n_blocks = static_cast<std::size_t>((opt.cycles + opt.block - 1) / opt.block) + 2;  // + stop
+  // + the stop; sessions add their moves (a few s each) to the following cycles.
+  const std::size_t n_blocks =
+      static_cast<std::size_t>((opt.cycles + opt.block - 1) / opt.block) * (opt.sessions > 0 ? 2 : 1) + 2;
   std::vector<BlockStats> blocks(n_blocks);
   std::vector<std::int64_t> samples(static_cast<std::size_t>(opt.block), 0);  // touched now, not in the run
   std::size_t n_block = 0;
@@ -334,8 +357,14 @@ int main(int argc, char** argv) {
   std::size_t alloc_bytes = 0;
   {
     test::AllocScope heap;  // from here to the end of the run: zero allocations
-    bool more = loop.start();
     std::uint64_t executed = 0;
+    for (std::uint64_t session = 0; session < n_sessions; ++session) {
+    // On the stack, no heap: a fresh reference (its time restarts with each session) and loop.
+    test::SoakReference reference(cfg, q_start, opt.seed + session);
+    w.reference = &reference;
+    app::RtLoop loop(w);
+    bool more = loop.start();
+    bool first_record = true;
     while (more) {
       core::work_counters() = core::WorkCounters{};
       const auto t0 = std::chrono::steady_clock::now();
@@ -351,7 +380,16 @@ int main(int argc, char** argv) {
 
       app::CycleRecord r;
       while (ring->try_pop(r)) {
-        order_ok = order_ok && (records == 0 || r.cycle > last_record_cycle);
+        order_ok = order_ok && (first_record || r.cycle > last_record_cycle);
+        if (first_record) {
+          wrist[session][0] = core::rad2deg(r.q_meas_rad(3));
+          wrist[session][1] = core::rad2deg(r.q_meas_rad(5));
+        }
+        if (r.ctl.phase == app::LoopPhase::Running) {  // the last following cycle wins
+          wrist[session][2] = core::rad2deg(r.q_meas_rad(3));
+          wrist[session][3] = core::rad2deg(r.q_meas_rad(5));
+        }
+        first_record = false;
         last_record_cycle = r.cycle;
         ++records;
         checker.check(r);
@@ -381,7 +419,29 @@ int main(int argc, char** argv) {
         block_pairs = 0;
       }
     }
-    out = loop.finish();
+    const app::LoopOutcome o = loop.finish();
+    const bool ok = o.reason == app::ExitReason::Completed && o.stopped_at_rest &&
+                    (opt.sessions == 0 || (o.approach_done && o.park_done));
+    sessions_ok += ok ? 1U : 0U;
+    const test::SoakReference::Stats& st = reference.stats();
+    rs.segments += st.segments;
+    rs.easy_segments += st.easy_segments;
+    rs.feasible_segments += st.feasible_segments;
+    rs.infeasible_segments += st.infeasible_segments;
+    rs.jumps += st.jumps;
+    rs.holds += st.holds;
+    rs.invalid_cycles += st.invalid_cycles;
+    rs.nan_samples += st.nan_samples;
+    // The run's figures: counters summed over the sessions, the rest of the last one.
+    const app::LoopCounters total = out.counters;
+    out = o;
+    out.counters.cycles += total.cycles;
+    out.counters.overruns += total.overruns;
+    out.counters.dropped_records += total.dropped_records;
+    out.counters.stop_cycles += total.stop_cycles;
+    out.counters.brake_cycles += total.brake_cycles;
+    out.drive_stats = drive.stats();
+    }
     allocations = heap.allocations();
     alloc_bytes = heap.bytes();
   }
@@ -395,7 +455,6 @@ int main(int argc, char** argv) {
   const long page_kb = sysconf(_SC_PAGESIZE) / 1024;
   const bool rss_ok = rss_warm > 0 && rss_max_after_warm >= 0 && rss_max_after_warm - rss_warm <= opt.rss_slack_pages;
   const double sim_h = static_cast<double>(out.counters.cycles) * cfg.ik.Ts_s / 3600.0;
-  const test::SoakReference::Stats& rs = reference.stats();
   auto bit = [&seen](core::Status b) { return seen.bit_cycles[static_cast<std::size_t>(std::countr_zero(b))]; };
 
   std::uint64_t exec_violations = 0;
@@ -408,7 +467,7 @@ int main(int argc, char** argv) {
   if (!rss_ok) failed.emplace_back("RSS grew after warm-up (or was not sampled)");
   if (work.failures != 0) failed.emplace_back("per-cycle work out of its bounds");
   if (out.drive_stats.protection_faults != 0) failed.emplace_back("the drive refused targets");
-  if (out.reason != app::ExitReason::Completed || !out.stopped_at_rest) failed.emplace_back("run did not complete at rest");
+  if (sessions_ok != n_sessions) failed.emplace_back("a run did not complete at rest (or a session not approach, follow and park)");
   if (records != out.counters.cycles || out.counters.dropped_records != 0 || !order_ok) {
     failed.emplace_back("log records lost or out of order");
   }
@@ -464,6 +523,19 @@ int main(int argc, char** argv) {
               static_cast<unsigned long long>(out.counters.brake_cycles), app::to_string(out.reason),
               out.stopped_at_rest ? " at rest" : "");
   std::printf("  heap after start-up: %zu allocations (%zu bytes)\n", allocations, alloc_bytes);
+  if (opt.sessions > 0) {
+    double start_a4 = 0.0, start_a6 = 0.0, end_a4 = 0.0, end_a6 = 0.0;
+    for (const auto& x : wrist) {
+      start_a4 = std::max(start_a4, std::fabs(x[0]));
+      start_a6 = std::max(start_a6, std::fabs(x[1]));
+      end_a4 = std::max(end_a4, std::fabs(x[2]));
+      end_a6 = std::max(end_a6, std::fabs(x[3]));
+    }
+    std::printf("  sessions: %llu of %llu approached, followed %.0f s, stopped and parked; wrist at the session starts: "
+                "max |A4| %.3f deg, max |A6| %.3f deg; at the end of following: max |A4| %.1f deg, max |A6| %.1f deg\n",
+                static_cast<unsigned long long>(sessions_ok), static_cast<unsigned long long>(n_sessions), opt.session_s,
+                start_a4, start_a6, end_a4, end_a6);
+  }
   std::printf("  RSS (kB): start %ld, after warm-up (%llu cycles) %ld, max after %ld, min after %ld, end %ld; "
               "%llu samples\n",
               rss_start * page_kb, static_cast<unsigned long long>(warm_cycles), rss_warm * page_kb,
@@ -527,6 +599,16 @@ int main(int argc, char** argv) {
                  static_cast<unsigned long long>(out.drive_stats.protection_faults), app::to_string(out.reason),
                  out.stopped_at_rest ? "true" : "false");
     std::fprintf(f, "  \"heap_allocations\": %zu,\n  \"heap_bytes\": %zu,\n", allocations, alloc_bytes);
+    if (opt.sessions > 0) {
+      std::fprintf(f, "  \"sessions\": {\"count\": %llu, \"ok\": %llu, \"follow_s\": %.6g,\n"
+                      "    \"wrist_deg\": [\"A4 at start\", \"A6 at start\", \"A4 at the end of following\", \"A6 ...\"],\n"
+                      "    \"per_session\": [",
+                   static_cast<unsigned long long>(n_sessions), static_cast<unsigned long long>(sessions_ok), opt.session_s);
+      for (std::size_t i = 0; i < wrist.size(); ++i) {
+        std::fprintf(f, "%s[%.6g, %.6g, %.6g, %.6g]", i == 0 ? "" : ", ", wrist[i][0], wrist[i][1], wrist[i][2], wrist[i][3]);
+      }
+      std::fprintf(f, "]},\n");
+    }
     std::fprintf(f, "  \"rss_kb\": {\"start\": %ld, \"warm\": %ld, \"max_after_warm\": %ld, \"min_after_warm\": %ld, "
                     "\"end\": %ld, \"samples\": %llu, \"warm_cycles\": %llu},\n",
                  rss_start * page_kb, rss_warm * page_kb, rss_max_after_warm * page_kb, rss_min_after_warm * page_kb,

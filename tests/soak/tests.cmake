@@ -14,3 +14,9 @@ add_test(NAME soak_short COMMAND cms_soak --cycles 100000 --seed 1 --json ${CMAK
 set_tests_properties(soak_short PROPERTIES LABELS integration TIMEOUT 300)
 add_test(NAME soak_full COMMAND cms_soak --cycles 10000000 --seed 1 --json ${CMAKE_CURRENT_BINARY_DIR}/soak_full.json)
 set_tests_properties(soak_full PROPERTIES LABELS soak TIMEOUT 7200)
+# Sessions as on a rig (label soak): 1,000 times approach, 30 s of a random reference, stop, park.
+add_test(NAME soak_sessions COMMAND cms_soak --sessions 1000 --session-s 30 --seed 1 --json ${CMAKE_CURRENT_BINARY_DIR}/soak_sessions.json)
+set_tests_properties(soak_sessions PROPERTIES LABELS soak TIMEOUT 7200)
+# A few of them in every run (label integration, incl. asan).
+add_test(NAME soak_sessions_short COMMAND cms_soak --sessions 5 --session-s 20 --seed 2 --block 1000 --rss-every 500)
+set_tests_properties(soak_sessions_short PROPERTIES LABELS integration TIMEOUT 300)

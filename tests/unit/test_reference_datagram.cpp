@@ -1,5 +1,5 @@
-// The CMSR v1 wire format against the contract (reference-stream.md): layout byte
-// for byte, CRC-32 against zlib, every rejection reason and RFC 1982 sequence order.
+// The CMSR wire format against the contract (docs/reference-stream.md): v1 byte for byte,
+// CRC-32 against zlib, every rejection reason, RFC 1982 order, and the v2 layout around its tag.
 #include "cms/core/reference_datagram.hpp"
 
 #include <doctest/doctest.h>
@@ -207,4 +207,55 @@ TEST_CASE("sequence order is RFC 1982 serial arithmetic and works across the wra
   // A stream of +1 steps is always newer, wrap included.
   std::uint32_t s = 0xFFFFFF00U;
   for (int i = 0; i < 512; ++i, ++s) CHECK(seq_newer(s + 1U, s));
+}
+
+// ---- version 2 layout (the tag itself is firmware's: tests/unit/test_udp_auth.cpp) --------
+
+TEST_CASE("v2 body: the v1 fields at the same offsets, version 2, wall time at 116, tag zeroed") {
+  RefDatagramV2Bytes b{};
+  b.fill(0xEE);
+  encode_datagram_v2_body(sample_datagram(), 0x0102030405060708ULL, b);
+  const RefDatagramBytes v1 = encoded(sample_datagram());
+  CHECK(std::memcmp(b.data(), "CMSR", 4) == 0);
+  CHECK(b[4] == 2);
+  CHECK(b[5] == 0);
+  CHECK(std::memcmp(b.data() + 6, v1.data() + 6, kRefOffCrc - 6) == 0);  // flags through rd_dot
+  for (std::size_t i = 0; i < 8; ++i) CHECK(b[kRefV2OffWallTime + i] == 8 - i);
+  for (std::size_t i = kRefV2OffTag; i < kRefV2DatagramSize; ++i) CHECK(b[i] == 0);
+  CHECK(datagram_version(b) == kRefVersion2);
+  CHECK(datagram_version(v1) == kRefVersion);
+  CHECK(datagram_version(std::span<const std::uint8_t>(b.data(), 5)) == 0);
+}
+
+TEST_CASE("v2 body decode: round trip, and each check short of the tag") {
+  RefDatagramV2Bytes b{};
+  encode_datagram_v2_body(sample_datagram(), 77, b);
+  RefDatagram out;
+  std::uint64_t wall = 0;
+  REQUIRE(decode_datagram_v2_body(b, out, wall) == DatagramError::None);
+  CHECK(wall == 77U);
+  CHECK(out.sequence == sample_datagram().sequence);
+  CHECK(out.sender_time_ns == sample_datagram().sender_time_ns);
+  CHECK(out.r_d == sample_datagram().r_d);
+  CHECK(out.rd_dot == sample_datagram().rd_dot);
+
+  CHECK(decode_datagram_v2_body(std::span<const std::uint8_t>(b.data(), 155), out, wall) == DatagramError::WrongSize);
+  RefDatagramV2Bytes x = b;
+  x[0] = 'X';
+  CHECK(decode_datagram_v2_body(x, out, wall) == DatagramError::BadMagic);
+  x = b;
+  x[4] = 1;
+  CHECK(decode_datagram_v2_body(x, out, wall) == DatagramError::BadVersion);
+  x = b;
+  x[7] = 0x80;
+  CHECK(decode_datagram_v2_body(x, out, wall) == DatagramError::UnknownFlags);
+  RefDatagram nan = sample_datagram();
+  nan.rd_dot(5) = std::numeric_limits<double>::quiet_NaN();
+  encode_datagram_v2_body(nan, 77, x);
+  wall = 5;
+  CHECK(decode_datagram_v2_body(x, out, wall) == DatagramError::NonFinite);
+  CHECK(wall == 5U);  // untouched on rejection
+  // A v1 datagram never decodes as v2, nor a v2 one as v1.
+  CHECK(decode_datagram_v2_body(encoded(sample_datagram()), out, wall) == DatagramError::WrongSize);
+  CHECK(decode_datagram(b, out) == DatagramError::WrongSize);
 }

@@ -1,13 +1,16 @@
-// The receiver rules of reference-stream.md cycle by cycle, without sockets: newest
-// sample, per-reason drops, hold, stream and start timeouts, rd_dot by differences.
+// The receiver rules of reference-stream.md cycle by cycle, without sockets: newest sample,
+// per-reason drops (v1 and the signed v2), hold, stream and start timeouts, rd_dot by differences.
 #include "rt/stream_filter.hpp"
 
 #include "alloc_counter.hpp"
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <string>
 
 using cms::app::FeedVerdict;
 using cms::app::RefSample;
@@ -308,4 +311,144 @@ TEST_CASE("a rate by differences of finite samples stays finite at the edge of t
   CHECK(s.r_d(0) == -1e308);
   CHECK(s.rd_dot(0) == -std::numeric_limits<double>::max());
   CHECK(s.rd_dot.tail<5>().isZero());
+}
+
+// ---- the authenticated stream (version 2, docs/reference-stream.md) ----------------------
+
+namespace {
+
+constexpr std::int64_t kNow_ns = 1'800'000'000'000'000'000;  // the controller's CLOCK_REALTIME in these cases
+
+cms::app::StreamKey test_key(std::uint8_t first = 0x11) {
+  cms::app::StreamKey k;
+  for (std::size_t i = 0; i < k.bytes.size(); ++i) k.bytes[i] = static_cast<std::uint8_t>(first + i);
+  return k;
+}
+
+cms::core::RefDatagramV2Bytes signed_dgram(std::uint32_t seq, double R, std::int64_t wall_ns = kNow_ns,
+                                           const cms::app::StreamKey& key = test_key()) {
+  RefDatagram d;
+  d.flags = cms::core::kRefFlagVelocity;
+  d.sequence = seq;
+  d.sender_time_ns = 1000U * seq;
+  d.r_d << R, 0.1, 3.7, 0.0, 0.05, -0.2;
+  d.rd_dot << 0.25, 0.0, 0.0, 0.0, 0.0, 0.0;
+  cms::core::RefDatagramV2Bytes b{};
+  cms::app::sign_datagram_v2(d, static_cast<std::uint64_t>(wall_ns), key, b);
+  return b;
+}
+
+template <class Bytes>
+FeedVerdict feed_at(StreamFilter& f, const Bytes& b, std::int64_t now_ns = kNow_ns, double arrival_s = 0.0) {
+  return f.feed(b.data(), b.size(), true, arrival_s, now_ns);
+}
+
+}  // namespace
+
+TEST_CASE("v2 with the key: a signed, newer, on-time sample is taken, r_d as sent") {
+  const cms::app::StreamKey key = test_key();
+  StreamFilter f{StreamSettings{}, &key};
+  CHECK(f.authenticated());
+  Loop loop{f};
+  REQUIRE(feed_at(f, signed_dgram(1, 2.0)) == FeedVerdict::Accepted);
+  const RefSample s = loop.step();
+  REQUIRE(s.valid);
+  CHECK(s.r_d(0) == 2.0);
+  CHECK(s.rd_dot(0) == 0.25);
+  CHECK(f.counters().accepted == 1U);
+}
+
+TEST_CASE("v2 drops, one counter per reason, and none of them reaches r_d") {
+  const cms::app::StreamKey key = test_key();
+  StreamSettings st;
+  st.max_clock_skew_s = 0.5;
+  StreamFilter f{st, &key};
+  Loop loop{f};
+  REQUIRE(feed_at(f, signed_dgram(10, 2.0)) == FeedVerdict::Accepted);
+  loop.step();
+
+  CHECK(feed_at(f, signed_dgram(11, 99.0, kNow_ns, test_key(0x12))) == FeedVerdict::BadTag);  // wrong key
+  auto tampered = signed_dgram(11, 2.5);
+  tampered[20] ^= 0x01;
+  CHECK(feed_at(f, tampered) == FeedVerdict::BadTag);
+  auto unsigned_b = signed_dgram(11, 99.0);
+  std::fill(unsigned_b.begin() + cms::core::kRefV2OffTag, unsigned_b.end(), std::uint8_t{0});
+  CHECK(feed_at(f, unsigned_b) == FeedVerdict::BadTag);
+  CHECK(feed_at(f, signed_dgram(10, 2.0)) == FeedVerdict::StaleSequence);  // replayed
+  CHECK(feed_at(f, signed_dgram(9, 99.0)) == FeedVerdict::StaleSequence);
+  // The skew bound, both sides, exactly at and just past 0.5 s.
+  CHECK(feed_at(f, signed_dgram(11, 99.0, kNow_ns - 500'000'001)) == FeedVerdict::StaleTime);
+  CHECK(feed_at(f, signed_dgram(11, 99.0, kNow_ns + 500'000'001)) == FeedVerdict::FutureTime);
+  CHECK(feed_at(f, signed_dgram(11, 99.0, 0)) == FeedVerdict::StaleTime);
+  CHECK(feed_at(f, signed_dgram(11, 99.0, -1)) == FeedVerdict::FutureTime);  // u64 max
+  CHECK(feed_at(f, dgram(11, 99.0)) == FeedVerdict::VersionNotAllowed);   // v1 under a key
+  auto v1_short = dgram(11, 99.0);
+  CHECK(f.feed(v1_short.data(), 60, true, 0.0, kNow_ns) == FeedVerdict::VersionNotAllowed);
+  const auto good = signed_dgram(11, 99.0);
+  CHECK(f.feed(good.data(), good.size() - 1, true, 0.0, kNow_ns) == FeedVerdict::WrongSize);
+  std::array<std::uint8_t, cms::core::kRefV2DatagramSize + 1> longer{};
+  std::copy(good.begin(), good.end(), longer.begin());
+  CHECK(feed_at(f, longer) == FeedVerdict::WrongSize);
+
+  const RefSample s = loop.step();  // no fresh sample: the last good one stays
+  CHECK(s.r_d(0) == 2.0);
+  const auto& c = f.counters();
+  CHECK(c.accepted == 1U);
+  CHECK(c.bad_tag == 3U);
+  CHECK(c.stale_sequence == 2U);
+  CHECK(c.stale_time == 2U);
+  CHECK(c.future_time == 2U);
+  CHECK(c.version_not_allowed == 2U);
+  CHECK(c.wrong_size == 2U);
+  CHECK(c.dropped() == 13U);
+
+  CHECK(feed_at(f, signed_dgram(11, 2.1, kNow_ns - 500'000'000)) == FeedVerdict::Accepted);  // at the bound
+  CHECK(feed_at(f, signed_dgram(12, 2.2, kNow_ns + 500'000'000)) == FeedVerdict::Accepted);
+}
+
+TEST_CASE("v2 without a key is not allowed; v1 without a key works as before") {
+  StreamFilter f{StreamSettings{}};
+  CHECK_FALSE(f.authenticated());
+  CHECK(feed_at(f, signed_dgram(1, 2.0)) == FeedVerdict::VersionNotAllowed);
+  CHECK(feed_at(f, dgram(1, 2.0)) == FeedVerdict::Accepted);
+  CHECK(f.counters().version_not_allowed == 1U);
+  // A 156-byte datagram that is not a v2 one keeps its v1 verdict.
+  std::array<std::uint8_t, cms::core::kRefV2DatagramSize> odd{};
+  const auto v1 = dgram(2, 2.0);
+  std::copy(v1.begin(), v1.end(), odd.begin());
+  CHECK(feed_at(f, odd) == FeedVerdict::WrongSize);
+}
+
+TEST_CASE("the summary names the v2 counters") {
+  cms::app::StreamCounters c;
+  c.bad_tag = 1;
+  c.stale_time = 2;
+  c.future_time = 3;
+  c.version_not_allowed = 4;
+  int found = 0;
+  for (const cms::app::NamedCount& n : cms::app::named_counts(c)) {
+    const std::string name = n.name;
+    if (name == "bad_tag") found += n.value == 1U ? 1 : 0;
+    if (name == "stale_time") found += n.value == 2U ? 1 : 0;
+    if (name == "future_time") found += n.value == 3U ? 1 : 0;
+    if (name == "version_not_allowed") found += n.value == 4U ? 1 : 0;
+  }
+  CHECK(found == 4);
+  CHECK(std::string(cms::app::feed_verdict_name(FeedVerdict::BadTag)) == "bad_tag");
+  CHECK(std::string(cms::app::feed_verdict_name(FeedVerdict::VersionNotAllowed)) == "version_not_allowed");
+}
+
+TEST_CASE("v2 feed never allocates, accepted or forged") {
+  const cms::app::StreamKey key = test_key();
+  StreamFilter f{StreamSettings{}, &key};
+  const auto good = signed_dgram(1, 2.0);
+  auto bad = signed_dgram(2, 2.0);
+  bad[40] ^= 1;
+  const auto late = signed_dgram(3, 2.0, kNow_ns - 5'000'000'000);
+  cms::test::AllocScope scope;
+  feed_at(f, good);
+  feed_at(f, bad);
+  feed_at(f, late);
+  for (std::uint64_t k = 0; k < 10; ++k) (void)f.cycle(k, static_cast<double>(k) * kTs);
+  CHECK(scope.allocations() == 0U);
 }

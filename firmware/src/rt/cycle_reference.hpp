@@ -13,7 +13,7 @@ namespace cms::app {
 //! A source's own fault and drop counters for the run summary (the UDP stream's
 //! drops per reason, ...): a fixed table of static names, so filling it costs nothing.
 struct ReferenceCounters {
-  static constexpr std::size_t kMax = 16;
+  static constexpr std::size_t kMax = 24;
   std::array<const char*, kMax> names{};  //!< static strings, JSON-safe keys
   std::array<std::uint64_t, kMax> values{};
   std::size_t count = 0;

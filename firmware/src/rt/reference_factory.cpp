@@ -25,6 +25,11 @@ Outcome<RunReference> make_run_reference(const RunOptions& o, const AppConfig& c
     // Bound now, before the loop: a port in use fails the run before anything moves.
     Outcome<StreamSettings> endpoint = parse_udp_endpoint(*o.udp, cfg.stream);
     if (!endpoint) return fail(endpoint.error());
+    if (o.udp_key) {
+      std::array<char, 256>& k = endpoint.value().key_file;
+      k.fill('\0');
+      std::copy_n(o.udp_key->begin(), std::min(o.udp_key->size(), k.size() - 1), k.begin());
+    }
     Outcome<std::unique_ptr<UdpReference>> opened = UdpReference::open(endpoint.value());
     if (!opened) return fail(opened.error());
     r.q_start_rad = core::paper_q0();

@@ -67,9 +67,44 @@ LoopOutcome RtLoop::run() noexcept {
 }
 
 void RtLoop::begin_stop(ExitReason why) noexcept {
-  if (ctl_.phase() != LoopPhase::Running) return;  // the first reason to stop is the one reported
+  if (stopping_) return;  // the first reason to stop is the one reported
+  stopping_ = true;
   ctl_.request_stop();
   out_.reason = why;
+}
+
+void RtLoop::advance_stage(const CycleRecord& rec) noexcept {
+  const LoopPhase phase = rec.ctl.phase;
+  if (phase == LoopPhase::Moving) {
+    (stage_ == Stage::Park ? out_.park_s : out_.approach_s) = ctl_.move().duration();
+  }
+  if (phase == LoopPhase::Moving && rec.ctl.move_done) {
+    (stage_ == Stage::Park ? out_.park_done : out_.approach_done) = true;
+    if (stage_ == Stage::Approach && w_.follow) {
+      stage_ = Stage::Follow;  // from the next cycle on: the reference, from its t = 0
+    } else {
+      out_.stopped_at_rest = true;  // the move is the run: its goal is held, the arm at rest
+      done_ = true;
+    }
+    return;
+  }
+  if (phase != LoopPhase::Stopping && phase != LoopPhase::Braking) return;
+  if (rec.ctl.at_rest) {
+    // A completed run or an ended stream parks; a signal, a fault or lost time do not move on.
+    const bool park = w_.park_to && stage_ == Stage::Follow &&
+                      (out_.reason == ExitReason::Completed || out_.reason == ExitReason::StreamTimeout);
+    if (park) {
+      stage_ = Stage::Park;
+      stopping_ = false;  // a signal during the park move stops it
+      ctl_.request_move(*w_.park_to, w_.move_speed);
+    } else {
+      out_.stopped_at_rest = true;
+      done_ = true;
+    }
+  } else if (out_.counters.stop_cycles >= stop_cycle_limit_) {
+    out_.stop_timed_out = true;  // disable anyway: a stop that does not converge must still end
+    done_ = true;
+  }
 }
 
 void RtLoop::end_run(ExitReason why) noexcept {
@@ -82,12 +117,12 @@ bool RtLoop::step() noexcept {
   w_.clock->sleep_until_ns(deadline_ns_);
   const std::int64_t wake = w_.clock->now_ns();
 
-  if (ctl_.phase() == LoopPhase::Running) {
+  if (!stopping_) {
     const int sig = w_.stop_signal != nullptr ? w_.stop_signal->load(std::memory_order_relaxed) : 0;
     if (sig != 0) {
       out_.signal = sig;
       begin_stop(ExitReason::Signal);
-    } else if (w_.run_cycles != 0 && k_ >= w_.run_cycles) {
+    } else if (stage_ == Stage::Follow && follow_started_ && w_.run_cycles != 0 && k_ >= follow_k0_ + w_.run_cycles) {
       begin_stop(ExitReason::Completed);
     }
   }
@@ -96,23 +131,22 @@ bool RtLoop::step() noexcept {
   rec.cycle = k_;
   rec.t_s = static_cast<double>(k_) * w_.controller->ik.Ts_s;
   rec.wake_latency_ns = wake - deadline_ns_;
+  const LoopPhase before = ctl_.phase();
   work(rec);
   const std::int64_t end = w_.clock->now_ns();
   rec.compute_ns = end - wake;
 
   ++out_.counters.cycles;
   out_.last_cycle = rec.cycle;
-  if (rec.ctl.phase != LoopPhase::Running && rec.written) {
-    ++out_.counters.stop_cycles;
+  if (rec.written) {
+    const bool stop_phase = rec.ctl.phase == LoopPhase::Stopping || rec.ctl.phase == LoopPhase::Braking;
+    if (stop_phase) ++out_.counters.stop_cycles;
     if (rec.ctl.phase == LoopPhase::Braking) ++out_.counters.brake_cycles;
-    if (ctl_.phase() == LoopPhase::Braking) out_.braked = out_.braked || out_.reason != ExitReason::FollowingError;
-    if (rec.ctl.at_rest) {
-      out_.stopped_at_rest = true;
-      done_ = true;
-    } else if (out_.counters.stop_cycles >= stop_cycle_limit_) {
-      out_.stop_timed_out = true;  // disable anyway: a stop that does not converge must still end
-      done_ = true;
+    // The IK's own stop did not settle in its budget: the controller handed over to the brake.
+    if (before == LoopPhase::Stopping && ctl_.phase() == LoopPhase::Braking && !rec.ctl.following_fault) {
+      out_.braked = true;
     }
+    if (!done_) advance_stage(rec);
   }
   if (!done_) advance_deadline(rec, end);
   push(rec);
@@ -144,12 +178,28 @@ void RtLoop::work(CycleRecord& rec) noexcept {
   rec.q_meas_rad = q;
   if (m.valid != core::kAllJoints) ++out_.counters.meas_invalid_cycles;
 
+  if (!ctl_.started() && w_.approach_to && m.valid == core::kAllJoints) {
+    // The first cycle: a move to the start pose unless the arm is there already (cms-ik move
+    // always plans: a goal within the tolerance is then a short, smooth profile, not a jump).
+    const double off = (q - *w_.approach_to).cwiseAbs().maxCoeff();
+    if (!w_.follow || off > w_.controller->move.at_pose_rad) {
+      stage_ = Stage::Approach;
+      ctl_.request_move(*w_.approach_to, w_.move_speed);
+    }
+  }
+  if (stage_ == Stage::Follow && !follow_started_ && ctl_.phase() == LoopPhase::Running) {
+    follow_started_ = true;
+    follow_k0_ = rec.cycle;
+  }
+
   core::ControllerInput in;
   in.q_meas_rad = q;
   in.meas_valid = m.valid;
   in.meas_predicted = m.predicted;
-  if (ctl_.phase() == LoopPhase::Running) {
-    const RefSample ref = w_.reference->next(rec.cycle, rec.t_s);
+  if (ctl_.phase() == LoopPhase::Running && w_.follow) {
+    // The reference's time starts with the following (after an approach move).
+    const std::uint64_t j = rec.cycle - follow_k0_;
+    const RefSample ref = w_.reference->next(j, static_cast<double>(j) * w_.controller->ik.Ts_s);
     in.r_d = ref.r_d;
     in.rd_dot = ref.rd_dot;
     in.has_reference = ref.valid;
@@ -157,7 +207,7 @@ void RtLoop::work(CycleRecord& rec) noexcept {
     if (st == StreamState::TimedOut) begin_stop(ExitReason::StreamTimeout);
     if (st == StreamState::StartTimedOut) begin_stop(ExitReason::StartTimeout);
   }
-  rec.ref_state = w_.reference->state();
+  rec.ref_state = w_.reference != nullptr ? w_.reference->state() : StreamState::Streaming;
 
   const core::Vec6 held = ctl_.target();
   rec.ctl = ctl_.update(in);
@@ -221,7 +271,7 @@ LoopOutcome RtLoop::finish() noexcept {
   }
   out_.fault = w_.drive->fault();
   out_.drive_stats = w_.drive->stats();
-  out_.final_stream_state = w_.reference->state();
+  out_.final_stream_state = w_.reference != nullptr ? w_.reference->state() : StreamState::Streaming;
   return out_;
 }
 

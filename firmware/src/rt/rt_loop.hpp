@@ -11,6 +11,7 @@
 #include "cms/hal/drive.hpp"
 
 #include <atomic>
+#include <optional>
 #include <cstdint>
 
 namespace cms::app {
@@ -58,6 +59,12 @@ struct LoopOutcome {
   double following_error_time_s = 0.0;
   double max_following_error_rad = 0.0;  //!< max |c_k| over the run (0 without a predictor)
   int max_following_error_joint = 0;
+  //! The joint-space moves of the run: profile durations, 0 when there was none; done = the
+  //! move ended at its goal at rest (not cut short by a stop).
+  double approach_s = 0.0;
+  bool approach_done = false;
+  double park_s = 0.0;
+  bool park_done = false;
   hal::DriveFaultInfo fault;      //!< the drive's latched fault (code None when healthy)
   hal::DriveStats drive_stats;
 };
@@ -68,10 +75,18 @@ struct LoopWiring {
   LoopSettings settings;
   std::uint64_t run_cycles = 0;  //!< cycles 0..run_cycles-1 follow the reference; 0 = until stopped
   hal::Drive* drive = nullptr;
-  CycleReference* reference = nullptr;
+  CycleReference* reference = nullptr;  //!< may be null when follow is false
   LoopClock* clock = nullptr;
   LogRing* ring = nullptr;
   const std::atomic<int>* stop_signal = nullptr;  //!< nonzero: the signal that asks for a stop
+  //! Joint-space moves around the run (cms-ik move; run --approach, --park), at move_speed:
+  //! approach_to before following, unless the arm is already there (every joint within
+  //! move.at_pose_rad); park_to after the final stop at rest of a completed run or an ended
+  //! stream. follow = false: the approach move alone (cms-ik move), then the run ends.
+  std::optional<core::Vec6> approach_to;
+  std::optional<core::Vec6> park_to;
+  bool follow = true;
+  double move_speed = 0.0;
 };
 
 //! run() is start(), step() until false, finish(). Every call is noexcept and
@@ -102,7 +117,12 @@ class RtLoop {
   LoopPhase phase() const noexcept { return ctl_.phase(); }
 
  private:
+  //! Where the run is in its sequence: approach move, following, final stop, park move.
+  enum class Stage : std::uint8_t { Approach, Follow, Park };
+
   void begin_stop(ExitReason why) noexcept;
+  //! After a cycle: a finished move or a stop at rest moves the sequence on (or ends it).
+  void advance_stage(const CycleRecord& rec) noexcept;
   void end_run(ExitReason why) noexcept;
   //! The cycle's work from the read to the written target; fills `rec`.
   void work(CycleRecord& rec) noexcept;
@@ -116,6 +136,10 @@ class RtLoop {
   std::uint64_t k_ = 0;
   std::uint64_t consecutive_overruns_ = 0;
   bool done_ = false;
+  bool stopping_ = false;         //!< a stop was asked for (the first reason is reported)
+  Stage stage_ = Stage::Follow;
+  bool follow_started_ = false;
+  std::uint64_t follow_k0_ = 0;   //!< nominal index of the first following cycle: the reference's t = 0
   core::IkController ctl_;
   LoopOutcome out_;
 };

@@ -117,6 +117,8 @@ std::vector<std::pair<std::string, std::string>> rt_summary_fields(const RtRepor
                              ", \"log_records_dropped\": ", jcount(c.dropped_records),
                              ", \"log_records_written\": ", jcount(r.records_logged),
                              ", \"meas_invalid_cycles\": ", jcount(c.meas_invalid_cycles), "}"));
+  f.emplace_back("moves", cat("{\"approach_s\": ", jnum(o.approach_s), ", \"approach_done\": ", jbool(o.approach_done),
+                              ", \"park_s\": ", jnum(o.park_s), ", \"park_done\": ", jbool(o.park_done), "}"));
   f.emplace_back("safe_stop", cat("{\"cycles\": ", jcount(c.stop_cycles), ", \"brake_cycles\": ", jcount(c.brake_cycles),
                                   ", \"at_rest\": ", jbool(o.stopped_at_rest),
                                   ", \"timed_out\": ", jbool(o.stop_timed_out), "}"));
@@ -184,6 +186,11 @@ void print_rt_summary(const RtReport& r, std::FILE* out) {
                c.dropped_records > 0 ? "" : "; no log records dropped");
   if (c.dropped_records > 0) {
     std::fprintf(out, "  log records dropped (ring full): %llu\n", static_cast<unsigned long long>(c.dropped_records));
+  }
+  if (o.approach_s > 0.0 || o.park_s > 0.0) {
+    std::fprintf(out, "  moves: approach/move %.3f s profile%s, park %.3f s profile%s\n", o.approach_s,
+                 o.approach_done ? " (done)" : (o.approach_s > 0.0 ? " (cut short)" : ""), o.park_s,
+                 o.park_done ? " (done)" : (o.park_s > 0.0 ? " (cut short)" : ""));
   }
   std::fprintf(out, "  safe stop: %llu cycles (%llu of them joint brake), %s; drive %s\n",
                static_cast<unsigned long long>(c.stop_cycles), static_cast<unsigned long long>(c.brake_cycles),

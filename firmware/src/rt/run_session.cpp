@@ -6,6 +6,7 @@
 #include "config_file.hpp"
 
 #include "exit_codes.hpp"
+#include "number_text.hpp"
 #include "rt/log_drain.hpp"
 #include "rt/reference_factory.hpp"
 #include "rt/stop_signal.hpp"
@@ -68,6 +69,33 @@ Outcome<AppConfig> config_from(const RunOptions& o) {
   Outcome<Done> ok = validate(cfg);
   if (!ok) return fail(ok.error());
   return cfg;
+}
+
+//! A move's goal: "start", "park" or six angles in degrees, inside every joint range by
+//! move.pose_margin_rad; `what` names where it came from in the message.
+Outcome<core::Vec6> move_goal(const std::string& text, const core::ControllerConfig& c, const char* what) {
+  const core::MoveParams& mv = c.move;
+  core::Vec6 q;
+  if (text == "start") {
+    q = mv.start_rad;
+  } else if (text == "park") {
+    q = mv.park_rad;
+  } else {
+    double rad[core::kJoints];
+    std::string why;
+    if (!parse_degrees6(text, rad, why)) return fail(cat(what, " '", text, "' ", why));
+    for (int i = 0; i < core::kJoints; ++i) q(i) = rad[i];
+  }
+  for (int i = 0; i < core::kJoints; ++i) {
+    const double lo = c.robot.q_min_rad(i) + mv.pose_margin_rad;
+    const double hi = c.robot.q_max_rad(i) - mv.pose_margin_rad;
+    if (q(i) >= lo && q(i) <= hi) continue;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "joint %d (A%d) = %g deg is outside [%g, %g] deg (its range less move.pose_margin_rad = %g deg)",
+                  i + 1, i + 1, core::rad2deg(q(i)), core::rad2deg(lo), core::rad2deg(hi), core::rad2deg(mv.pose_margin_rad));
+    return fail(cat(what, " ", text, ": ", buf, ", expected a pose inside the limits"));
+  }
+  return q;
 }
 
 std::string outcome_message(const LoopOutcome& out, const std::string& reason) {
@@ -155,20 +183,53 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
                      std::to_string(kLogRingCapacity)));
   }
 
-  Outcome<RunReference> built = make_run_reference(o, cfg);
-  if (!built) return usage(built.error());
-  RunReference& ref = built.value();
+  // A move has no reference; a run builds its own (and binds its stream) before anything moves.
+  const bool move = o.move_to.has_value();
+  RunReference ref;
+  if (!move) {
+    Outcome<RunReference> built = make_run_reference(o, cfg);
+    if (!built) return usage(built.error());
+    ref = std::move(built).value();
+  } else {
+    ref.kind = "none";
+    ref.q_start_rad = ctl.move.start_rad;
+  }
+  const double move_speed = o.move_speed.value_or(ctl.move.speed);
+  std::optional<core::Vec6> approach_to;
+  std::optional<core::Vec6> park_to;
+  if (move || o.approach) {
+    // A scenario's reference starts at r(its start pose): that is where the approach goes.
+    const std::string to = move ? *o.move_to : "start";
+    Outcome<core::Vec6> goal = to == "start" && ref.kind == "scenario" ? Outcome<core::Vec6>(ref.q_start_rad)
+                                                                         : move_goal(to, ctl, move ? "--to" : "--approach");
+    if (!goal) return usage(goal.error());
+    approach_to = goal.value();
+  }
+  if (o.park) {
+    Outcome<core::Vec6> goal = move_goal("park", ctl, "--park");
+    if (!goal) return usage(goal.error());
+    park_to = goal.value();
+  }
+  core::Vec6 sim_start = ref.q_start_rad;
+  if (o.sim_start_deg) {
+    double rad[core::kJoints];
+    std::string why;
+    parse_degrees6(*o.sim_start_deg, rad, why);  // checked when parsed
+    for (int i = 0; i < core::kJoints; ++i) sim_start(i) = rad[i];
+  }
   const std::optional<double> duration = o.duration_s ? o.duration_s : ref.default_duration_s;
   if (duration && !(*duration > 0.0 && *duration <= kMaxDuration_s)) {
     return usage(cat("the duration must be > 0 s and <= ", std::to_string(static_cast<long>(kMaxDuration_s)), " s"));
   }
   const std::uint64_t run_cycles = duration ? cycle_count(*duration, ctl.ik.Ts_s) : 0;
 
-  hal::SimDriveConfig dc = hal::sim_drive_config(ctl, ref.q_start_rad);
+  hal::SimDriveConfig dc = hal::sim_drive_config(ctl, sim_start);
   dc.delay_s = cfg.sim_drive.delay_s;
   dc.quantum_rad = cfg.sim_drive.quantum_rad;
   char why[hal::kFaultReasonSize];
-  if (!hal::SimDrive::validate(dc, why, sizeof why)) return usage(cat("--delay/sim drive: ", why));
+  if (!hal::SimDrive::validate(dc, why, sizeof why)) {
+    return usage(cat(o.sim_start_deg ? "--sim-start-deg/--delay: " : "--delay/sim drive: ", why));
+  }
 
   if (o.log_file == o.summary_file) {
     return usage(cat("--log and --summary name the same file '", o.log_file, "', expected two different files"));
@@ -231,6 +292,10 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
   wiring.clock = &clock;
   wiring.ring = ring.get();
   wiring.stop_signal = &signals.flag();
+  wiring.approach_to = approach_to;
+  wiring.park_to = park_to;
+  wiring.follow = !move;
+  wiring.move_speed = move_speed;
   RtLoop loop(wiring);
 
   writer.start();
@@ -257,10 +322,11 @@ RunResult run_session(const RunOptions& o, std::FILE* warn) {
     cr.fault_node = drive.can->fault_node();
   }
   rep.reference_kind = ref.kind;
-  ref.cycle->counters(rep.reference_counters);
+  if (ref.cycle) ref.cycle->counters(rep.reference_counters);
 
   RunInfo info;
-  info.tool = "cms-ik run";
+  info.tool = move ? "cms-ik move" : "cms-ik run";
+  info.move_to = o.move_to.value_or("");
   info.compute_what = "cycle (read to write)";
   info.scenario = ref.scenario;
   info.reference_file = ref.reference_file;

@@ -21,6 +21,10 @@ const char* feed_verdict_name(FeedVerdict v) noexcept {
     case FeedVerdict::StaleSequence: return "stale_sequence";
     case FeedVerdict::PeerNotAllowed: return "peer_not_allowed";
     case FeedVerdict::AfterEnd: return "after_end";
+    case FeedVerdict::BadTag: return "bad_tag";
+    case FeedVerdict::StaleTime: return "stale_time";
+    case FeedVerdict::FutureTime: return "future_time";
+    case FeedVerdict::VersionNotAllowed: return "version_not_allowed";
   }
   return "unknown";
 }
@@ -38,17 +42,94 @@ std::array<NamedCount, kStreamCounterCount> named_counts(const StreamCounters& c
            {"after_end", c.after_end},
            {"held_cycles", c.held_cycles},
            {"recv_errors", c.recv_errors},
-           {"drain_limited_cycles", c.drain_limited_cycles}}};
+           {"drain_limited_cycles", c.drain_limited_cycles},
+           {"bad_tag", c.bad_tag},
+           {"stale_time", c.stale_time},
+           {"future_time", c.future_time},
+           {"version_not_allowed", c.version_not_allowed}}};
 }
 
-StreamFilter::StreamFilter(const StreamSettings& s) noexcept
+namespace {
+
+//! A skew beyond ~30 years means "any time": the nanosecond count must not overflow.
+std::uint64_t skew_ns(double s) noexcept {
+  constexpr double kMax_s = 1.0e9;
+  if (!(s > 0.0)) return 0;
+  return static_cast<std::uint64_t>(std::min(s, kMax_s) * 1.0e9);
+}
+
+FeedVerdict verdict_of(core::DatagramError e) noexcept {
+  switch (e) {
+    case core::DatagramError::None: return FeedVerdict::Accepted;
+    case core::DatagramError::WrongSize: return FeedVerdict::WrongSize;
+    case core::DatagramError::BadMagic: return FeedVerdict::BadMagic;
+    case core::DatagramError::BadVersion: return FeedVerdict::BadVersion;
+    case core::DatagramError::UnknownFlags: return FeedVerdict::UnknownFlags;
+    case core::DatagramError::BadCrc: return FeedVerdict::BadCrc;
+    case core::DatagramError::NonFinite: return FeedVerdict::NonFinite;
+  }
+  return FeedVerdict::WrongSize;
+}
+
+void count(StreamCounters& c, FeedVerdict v) noexcept {
+  switch (v) {
+    case FeedVerdict::Accepted: ++c.accepted; break;
+    case FeedVerdict::WrongSize: ++c.wrong_size; break;
+    case FeedVerdict::BadMagic: ++c.bad_magic; break;
+    case FeedVerdict::BadVersion: ++c.bad_version; break;
+    case FeedVerdict::UnknownFlags: ++c.unknown_flags; break;
+    case FeedVerdict::BadCrc: ++c.bad_crc; break;
+    case FeedVerdict::NonFinite: ++c.non_finite; break;
+    case FeedVerdict::StaleSequence: ++c.stale_sequence; break;
+    case FeedVerdict::PeerNotAllowed: ++c.peer_not_allowed; break;
+    case FeedVerdict::AfterEnd: ++c.after_end; break;
+    case FeedVerdict::BadTag: ++c.bad_tag; break;
+    case FeedVerdict::StaleTime: ++c.stale_time; break;
+    case FeedVerdict::FutureTime: ++c.future_time; break;
+    case FeedVerdict::VersionNotAllowed: ++c.version_not_allowed; break;
+  }
+}
+
+}  // namespace
+
+StreamFilter::StreamFilter(const StreamSettings& s, const StreamKey* key) noexcept
     // A hold threshold below one cycle would hold on every cycle that took a
     // sample; the config loader rejects it, this only keeps the filter sane.
     : hold_after_(std::max(1, s.hold_after_missed_cycles)),
+      have_key_(key != nullptr),
+      key_(key != nullptr ? *key : StreamKey{}),
+      max_skew_ns_(skew_ns(s.max_clock_skew_s)),
       stream_timeout_s_(s.stream_timeout_s),
-      start_timeout_s_(s.start_timeout_s) {}
+      start_timeout_s_(s.start_timeout_s) {
+  if (have_key_) (void)crypto_start();
+}
 
-FeedVerdict StreamFilter::feed(const std::uint8_t* data, std::size_t len, bool peer_ok, double arrival_s) noexcept {
+FeedVerdict StreamFilter::decode(const std::uint8_t* data, std::size_t len, std::int64_t now_realtime_ns,
+                                 core::RefDatagram& d) noexcept {
+  if (data == nullptr) return FeedVerdict::WrongSize;
+  const std::span<const std::uint8_t> bytes(data, len);
+  const std::uint16_t version = core::datagram_version(bytes);
+  if (version == core::kRefVersion2 && len == core::kRefV2DatagramSize) {
+    // Without a key nothing can vouch for a v2 sample; with one, nothing but the tag
+    // is looked at before the tag is known to be right.
+    if (!have_key_) return FeedVerdict::VersionNotAllowed;
+    if (!tag_valid(bytes.first<core::kRefV2DatagramSize>(), key_)) return FeedVerdict::BadTag;
+    std::uint64_t wall_ns = 0;
+    const core::DatagramError e = core::decode_datagram_v2_body(bytes, d, wall_ns);
+    if (e != core::DatagramError::None) return verdict_of(e);
+    const auto now = static_cast<std::uint64_t>(std::max<std::int64_t>(now_realtime_ns, 0));
+    if (wall_ns > now && wall_ns - now > max_skew_ns_) return FeedVerdict::FutureTime;
+    if (wall_ns <= now && now - wall_ns > max_skew_ns_) return FeedVerdict::StaleTime;
+    return FeedVerdict::Accepted;
+  }
+  // A v1 datagram of any size is refused as such once a key is set, so that the
+  // count says "someone still sends unsigned" rather than "corrupt".
+  if (have_key_ && version == core::kRefVersion) return FeedVerdict::VersionNotAllowed;
+  return verdict_of(core::decode_datagram(bytes, d));
+}
+
+FeedVerdict StreamFilter::feed(const std::uint8_t* data, std::size_t len, bool peer_ok, double arrival_s,
+                               std::int64_t now_realtime_ns) noexcept {
   if (final_state()) {
     ++counters_.after_end;
     return FeedVerdict::AfterEnd;
@@ -59,16 +140,10 @@ FeedVerdict StreamFilter::feed(const std::uint8_t* data, std::size_t len, bool p
     return FeedVerdict::PeerNotAllowed;
   }
   core::RefDatagram d;
-  const core::DatagramError e =
-      data == nullptr ? core::DatagramError::WrongSize : core::decode_datagram(std::span(data, len), d);
-  switch (e) {
-    case core::DatagramError::None: break;
-    case core::DatagramError::WrongSize: ++counters_.wrong_size; return FeedVerdict::WrongSize;
-    case core::DatagramError::BadMagic: ++counters_.bad_magic; return FeedVerdict::BadMagic;
-    case core::DatagramError::BadVersion: ++counters_.bad_version; return FeedVerdict::BadVersion;
-    case core::DatagramError::UnknownFlags: ++counters_.unknown_flags; return FeedVerdict::UnknownFlags;
-    case core::DatagramError::BadCrc: ++counters_.bad_crc; return FeedVerdict::BadCrc;
-    case core::DatagramError::NonFinite: ++counters_.non_finite; return FeedVerdict::NonFinite;
+  const FeedVerdict v = decode(data, len, now_realtime_ns, d);
+  if (v != FeedVerdict::Accepted) {
+    count(counters_, v);
+    return v;
   }
   if (have_sample_ && !core::seq_newer(d.sequence, last_.sequence)) {
     ++counters_.stale_sequence;

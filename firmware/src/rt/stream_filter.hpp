@@ -4,6 +4,7 @@
 
 #include "app_config.hpp"
 #include "rt/cycle_reference.hpp"
+#include "rt/udp_auth.hpp"
 
 #include "cms/core/reference_datagram.hpp"
 
@@ -25,6 +26,10 @@ enum class FeedVerdict : std::uint8_t {
   StaleSequence,   //!< sequence not newer than the last accepted one (RFC 1982)
   PeerNotAllowed,
   AfterEnd,        //!< arrived after TimedOut/StartTimedOut: the run is over, the sample is ignored
+  BadTag,          //!< v2: the HMAC tag does not match (wrong key, altered bytes, unsigned)
+  StaleTime,       //!< v2: sender wall time more than max_clock_skew_s behind the controller's
+  FutureTime,      //!< v2: sender wall time more than max_clock_skew_s ahead of the controller's
+  VersionNotAllowed,  //!< v1 while a key is configured, or v2 without one
 };
 
 const char* feed_verdict_name(FeedVerdict v) noexcept;
@@ -44,11 +49,15 @@ struct StreamCounters {
   std::uint64_t held_cycles = 0;       //!< cycles spent in StreamState::Holding
   std::uint64_t recv_errors = 0;       //!< socket errors other than "nothing pending" (UdpReference)
   std::uint64_t drain_limited_cycles = 0;  //!< cycles that left datagrams queued for the next one
+  std::uint64_t bad_tag = 0;
+  std::uint64_t stale_time = 0;
+  std::uint64_t future_time = 0;
+  std::uint64_t version_not_allowed = 0;
 
   //! Datagrams that were dropped for any reason (after_end excluded: not a fault of the packet).
   std::uint64_t dropped() const noexcept {
     return wrong_size + bad_magic + bad_version + unknown_flags + bad_crc + non_finite + stale_sequence +
-           peer_not_allowed;
+           peer_not_allowed + bad_tag + stale_time + future_time + version_not_allowed;
   }
 };
 
@@ -56,10 +65,13 @@ struct NamedCount {
   const char* name;
   std::uint64_t value;
 };
-inline constexpr std::size_t kStreamCounterCount = 13;
+inline constexpr std::size_t kStreamCounterCount = 17;
 //! Every counter with its summary name, in a fixed order, for the summary writer.
 std::array<NamedCount, kStreamCounterCount> named_counts(const StreamCounters& c) noexcept;
 
+//! Which datagrams are taken at all (docs/reference-stream.md): without a key only v1;
+//! with a key only v2 with a valid tag, a newer sequence and a sender wall time within
+//! max_clock_skew_s of the controller's CLOCK_REALTIME.
 //! Rules of reference-stream.md, per cycle k (after any number of feed() calls):
 //! - Waiting until the first accepted sample (valid = false: the IK holds the
 //!   robot where it is); StartTimedOut once t_s - t_0 >= start_timeout_s.
@@ -72,12 +84,17 @@ std::array<NamedCount, kStreamCounterCount> named_counts(const StreamCounters& c
 //! outcome does not depend on when the loop thread happens to run.
 class StreamFilter {
  public:
-  explicit StreamFilter(const StreamSettings& s) noexcept;
+  //! key == nullptr: the unauthenticated v1 stream. Otherwise the key is copied.
+  explicit StreamFilter(const StreamSettings& s, const StreamKey* key = nullptr) noexcept;
 
   //! One datagram as received. arrival_s is its arrival time on any clock that is
   //! monotonic over the run; only differences are used (rd_dot of samples without
-  //! the velocity flag). Never allocates; any bytes are safe.
-  FeedVerdict feed(const std::uint8_t* data, std::size_t len, bool peer_ok, double arrival_s) noexcept;
+  //! the velocity flag). now_realtime_ns is the controller's CLOCK_REALTIME at
+  //! arrival, used only for the v2 sender-time check. Never allocates; any bytes are safe.
+  FeedVerdict feed(const std::uint8_t* data, std::size_t len, bool peer_ok, double arrival_s,
+                   std::int64_t now_realtime_ns = 0) noexcept;
+
+  bool authenticated() const noexcept { return have_key_; }
 
   //! Closes cycle k: the reference the IK uses for it, and the state after it.
   RefSample cycle(std::uint64_t k, double t_s) noexcept;
@@ -98,7 +115,14 @@ class StreamFilter {
     return state_ == StreamState::TimedOut || state_ == StreamState::StartTimedOut;
   }
 
+  //! v1 or v2 bytes to a sample, or the verdict that rejects them (sequence not yet checked).
+  FeedVerdict decode(const std::uint8_t* data, std::size_t len, std::int64_t now_realtime_ns,
+                     core::RefDatagram& d) noexcept;
+
   int hold_after_;
+  bool have_key_;
+  StreamKey key_;
+  std::uint64_t max_skew_ns_;
   double stream_timeout_s_;
   double start_timeout_s_;
 

@@ -1,11 +1,12 @@
 // Linux UDP receiver of the reference stream. Arrival times come from the kernel
-// (SO_TIMESTAMPNS) so that datagrams drained together still carry their true spacing.
+// (SO_TIMESTAMPNS, CLOCK_REALTIME): true spacing for drained bursts, and the v2 time check.
 #include "rt/udp_reference.hpp"
 
 #include "text_cat.hpp"
 
 #include <algorithm>
 #include <cerrno>
+#include <optional>
 #include <cstring>
 #include <system_error>
 #include <utility>
@@ -47,6 +48,22 @@ Outcome<std::unique_ptr<UdpReference>> UdpReference::open(const StreamSettings& 
     return fail(cat("cannot listen for the reference stream on UDP ", where, ": '", addr,
                     "' is not an IPv4 address (expected e.g. 127.0.0.1)"));
   }
+  // Anyone who can reach a non-loopback port could move the robot: only signed samples then.
+  const std::string key_file(s.key_file.data(),
+                             static_cast<std::size_t>(std::find(s.key_file.begin(), s.key_file.end(), '\0') -
+                                                      s.key_file.begin()));
+  const bool loopback = (ntohl(sa.sin_addr.s_addr) >> 24) == 127U;
+  if (!loopback && key_file.empty()) {
+    return fail(cat("reference stream on UDP ", where, ": ", addr,
+                    " is not a loopback address, and an unauthenticated stream is accepted only on 127.0.0.0/8: "
+                    "expected a key (--udp-key FILE or stream.key_file) or a 127.x.x.x address"));
+  }
+  std::optional<StreamKey> key;
+  if (!key_file.empty()) {
+    Outcome<StreamKey> loaded = load_stream_key(key_file);
+    if (!loaded) return fail(cat("reference stream on UDP ", where, ": ", loaded.error()));
+    key = loaded.value();
+  }
   const std::string peer = c_str_of(s.allowed_peer);
   in_addr peer_addr{};
   if (!peer.empty() && ::inet_pton(AF_INET, peer.c_str(), &peer_addr) != 1) {
@@ -73,14 +90,14 @@ Outcome<std::unique_ptr<UdpReference>> UdpReference::open(const StreamSettings& 
     return failure("getsockname", err);
   }
   const std::uint16_t port = ntohs(bound.sin_port);
-  return std::unique_ptr<UdpReference>(new UdpReference(fd, s, port, !peer.empty(), peer_addr.s_addr,
-                                                        cat(addr, ":", std::to_string(port))));
+  return std::unique_ptr<UdpReference>(new UdpReference(fd, s, key ? &*key : nullptr, port, !peer.empty(),
+                                                        peer_addr.s_addr, cat(addr, ":", std::to_string(port))));
 }
 
-UdpReference::UdpReference(int fd, const StreamSettings& s, std::uint16_t port, bool check_peer,
-                           std::uint32_t peer_be, std::string endpoint) noexcept
+UdpReference::UdpReference(int fd, const StreamSettings& s, const StreamKey* key, std::uint16_t port,
+                           bool check_peer, std::uint32_t peer_be, std::string endpoint) noexcept
     : fd_(fd),
-      filter_(s),
+      filter_(s, key),
       port_(port),
       check_peer_(check_peer),
       peer_be_(peer_be),
@@ -98,7 +115,7 @@ void UdpReference::counters(ReferenceCounters& out) const noexcept {
 
 RefSample UdpReference::next(std::uint64_t cycle, double t_s) noexcept {
   // Larger than a valid datagram, so truncation can never make a wrong size look right.
-  alignas(8) std::uint8_t buf[core::kRefDatagramSize + 8];
+  alignas(8) std::uint8_t buf[core::kRefV2DatagramSize + 8];
   alignas(cmsghdr) std::uint8_t control[CMSG_SPACE(sizeof(timespec))];
   bool drained = false;
   for (int i = 0; i < kMaxDatagramsPerCycle; ++i) {
@@ -132,7 +149,7 @@ RefSample UdpReference::next(std::uint64_t cycle, double t_s) noexcept {
     const bool peer_ok = !check_peer_ || (msg.msg_namelen >= sizeof from && from.sin_family == AF_INET &&
                                           from.sin_addr.s_addr == peer_be_);
     const std::size_t len = std::min(static_cast<std::size_t>(n), sizeof buf);
-    filter_.feed(buf, len, peer_ok, static_cast<double>(arrival_ns - clock_origin_ns_) * 1.0e-9);
+    filter_.feed(buf, len, peer_ok, static_cast<double>(arrival_ns - clock_origin_ns_) * 1.0e-9, arrival_ns);
   }
   if (!drained) ++filter_.counters().drain_limited_cycles;
   return filter_.cycle(cycle, t_s);

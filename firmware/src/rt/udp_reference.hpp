@@ -21,6 +21,8 @@ class UdpReference final : public CycleReference {
 
   //! Creates and binds the socket (IPv4, non-blocking) to s.bind_address:s.port;
   //! s.allowed_peer, when not empty, is the only source address accepted.
+  //! s.key_file, when not empty, is loaded first (udp_auth.hpp) and makes the stream
+  //! v2-only; an address outside 127.0.0.0/8 is refused without one.
   //! Port 0 binds an ephemeral port (tests; see port()). On failure the message
   //! names the address, the port, the failing step and the errno text.
   static Outcome<std::unique_ptr<UdpReference>> open(const StreamSettings& s);
@@ -46,8 +48,8 @@ class UdpReference final : public CycleReference {
   const std::string& endpoint() const noexcept { return endpoint_; }
 
  private:
-  UdpReference(int fd, const StreamSettings& s, std::uint16_t port, bool check_peer, std::uint32_t peer_be,
-               std::string endpoint) noexcept;
+  UdpReference(int fd, const StreamSettings& s, const StreamKey* key, std::uint16_t port, bool check_peer,
+               std::uint32_t peer_be, std::string endpoint) noexcept;
 
   int fd_;
   StreamFilter filter_;

@@ -4,6 +4,7 @@
 
 #include "cms/core/delay_line.hpp"
 #include "cms/core/ik_step.hpp"
+#include "cms/core/joint_move.hpp"
 
 #include <array>
 #include <cstddef>
@@ -16,6 +17,7 @@ enum class ControlPhase : std::uint8_t {
   Running = 0,   //!< following the reference
   Stopping = 1,  //!< safe stop by the IK: reference frozen at the last r_d used, rd_dot = 0
   Braking = 2,   //!< every joint decelerates at qdd_max (the IK still runs, for its diagnostics)
+  Moving = 3,    //!< a joint-space move (JointMove): the targets are the profile's samples
 };
 
 //! How long the IK's own stop may take before the joint brake takes over. A settling
@@ -57,6 +59,10 @@ struct ControllerOutput {
   //! Set in the cycle the following-error window ran out: from it on the controller brakes.
   bool following_fault = false;
   bool at_rest = false;             //!< a stop phase has held every |u| < stop speed kRestCycles cycles
+  //! Set in the cycle a move is complete: its last target sent, and held for the model's delay
+  //! and kRestCycles more, so the arm itself is at the goal and at rest. The phase is then
+  //! Running again (the caller follows, moves on, or ends).
+  bool move_done = false;
   IkDiagnostics diag;
 };
 
@@ -83,6 +89,13 @@ class IkController {
   void request_stop() noexcept;
   //! Any phase -> Braking.
   void request_brake() noexcept;
+  //! -> Moving: from the next update on, a time-synchronised, jerk-limited move from the
+  //! current target to `to` (plan_joint_move with `speed` and the configured jerk bound).
+  //! Before the first update the move starts from the first measurement. The caller checks
+  //! `to` against the limits (with MoveParams::pose_margin_rad) before anything moves.
+  void request_move(const Vec6& to, double speed) noexcept;
+  //! The move being executed (duration 0 when none).
+  const JointMove& move() const noexcept { return move_; }
 
   ControlPhase phase() const noexcept { return phase_; }
   bool started() const noexcept { return started_; }
@@ -96,6 +109,7 @@ class IkController {
   void start_at(const Vec6& q) noexcept;
   void update_correction(const ControllerInput& in, ControllerOutput& out) noexcept;
   void stop_bookkeeping(ControllerOutput& out) noexcept;
+  void move_step(ControllerOutput& out) noexcept;
 
   // Largest alignment first (clang-analyzer's padding check): the vectors, then scalars.
   Vec6 target_ = Vec6::Zero();
@@ -104,13 +118,18 @@ class IkController {
   Vec6 c_filtered_ = Vec6::Zero();  //!< c through the low-pass: what q^ uses
   Vec6 frozen_r_d_ = Vec6::Zero();  //!< the reference a stop holds
   IkState ik_{};
+  Vec6 move_to_ = Vec6::Zero();
+  JointMove move_{};
   ControllerConfig cfg_;
   PredictorHistory history_{};
   double stop_speed_rad_s_ = 0.0;
   double c_gain_ = 1.0;  //!< 1 - exp(-Ts / predictor_filter_s); 1 = no filter
+  double move_speed_ = 0.0;
   std::uint64_t ik_stop_limit_cycles_ = 0;
   std::uint64_t k_ = 0;  //!< targets handed out since the start: target_k is history_.at(k_)
   std::uint64_t stop_cycles_ = 0;
+  std::uint64_t move_cycle_ = 0;   //!< cycles since the move started
+  std::uint64_t move_hold_ = 0;    //!< cycles the goal must be held: the model's delay + kRestCycles
   DelaySplit model_{};
   int ferr_limit_cycles_ = 0;
   int ferr_fault_joint_ = 0;
@@ -120,6 +139,7 @@ class IkController {
   bool started_ = false;
   ControlPhase phase_ = ControlPhase::Running;
   bool have_frozen_ = false;
+  bool move_pending_ = false;  //!< request_move() seen, planned at the next update
 };
 
 }  // namespace cms::core

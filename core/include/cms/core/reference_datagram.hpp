@@ -1,5 +1,5 @@
-// Wire format of the live reference stream (shared/design/reference-stream.md):
-// the 120-byte little-endian "CMSR" v1 datagram, its CRC-32 and sequence order.
+// Wire format of the live reference stream (docs/reference-stream.md): the 120-byte
+// "CMSR" v1 datagram with its CRC-32, the 156-byte v2 layout, and sequence order.
 #pragma once
 
 #include "cms/core/types.hpp"
@@ -27,6 +27,20 @@ inline constexpr std::size_t kRefOffRdDot = 68;
 inline constexpr std::size_t kRefOffCrc = 116;
 
 using RefDatagramBytes = std::array<std::uint8_t, kRefDatagramSize>;
+
+//! Version 2: the v1 fields up to offset 116, then the sender's wall-clock time and an
+//! HMAC-SHA-256 tag over [0, kRefV2OffTag). The MAC itself is not computed here (core
+//! stays free of the crypto library): encode leaves the tag to the caller, and decode
+//! must only be trusted after the caller has verified the tag.
+inline constexpr std::size_t kRefV2DatagramSize = 156;
+inline constexpr std::uint16_t kRefVersion2 = 2;
+inline constexpr std::size_t kRefV2OffWallTime = 116;  //!< u64 ns since the Unix epoch (CLOCK_REALTIME)
+inline constexpr std::size_t kRefV2OffTag = 124;
+inline constexpr std::size_t kRefV2TagSize = 32;
+inline constexpr std::size_t kRefV2KeySize = 32;
+static_assert(kRefV2OffTag + kRefV2TagSize == kRefV2DatagramSize, "v2 layout: the tag ends the datagram");
+
+using RefDatagramV2Bytes = std::array<std::uint8_t, kRefV2DatagramSize>;
 
 //! One decoded sample; the version is implied (only v1 decodes).
 struct RefDatagram {
@@ -65,6 +79,20 @@ void encode_datagram(const RefDatagram& d, std::span<std::uint8_t, kRefDatagramS
 //! (the rd_dot fields too, even without the velocity flag: the contract says "any").
 //! `out` is written only when the result is DatagramError::None.
 DatagramError decode_datagram(std::span<const std::uint8_t> bytes, RefDatagram& out) noexcept;
+
+//! The version field of anything that starts with the magic; 0 when it is too short for
+//! one or the magic is wrong (no version is 0). Reads nothing else.
+std::uint16_t datagram_version(std::span<const std::uint8_t> bytes) noexcept;
+
+//! Writes bytes [0, kRefV2OffTag) of a v2 datagram (magic, version 2, d's fields, the
+//! wall-clock time) and zeroes the tag, which the caller then computes over those bytes.
+void encode_datagram_v2_body(const RefDatagram& d, std::uint64_t wall_time_ns,
+                             std::span<std::uint8_t, kRefV2DatagramSize> out) noexcept;
+
+//! Checks size (156), magic, version 2, flags and finiteness, NOT the tag: the caller
+//! verifies the tag first. `out` and `wall_time_ns` are written only on None.
+DatagramError decode_datagram_v2_body(std::span<const std::uint8_t> bytes, RefDatagram& out,
+                                      std::uint64_t& wall_time_ns) noexcept;
 
 //! RFC 1982 serial-number order on 32 bits: a is newer than b when a != b and
 //! (a - b) mod 2^32 < 2^31. The exact half-way distance counts as not newer.

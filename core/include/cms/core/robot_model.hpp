@@ -62,9 +62,20 @@ struct IkParams {
   double following_error_time_s = 0.0;
 };
 
+//! Joint-space moves (start, park): the profile's bounds and the configured poses.
+struct MoveParams {
+  double speed = 0.0;             //!< default fraction F of qd_max and qdd_max, (0, 1]
+  Vec6 jerk_max_rad_s3;           //!< jerk bound per joint (passengers feel jerk)
+  double pose_margin_rad = 0.0;   //!< a move's goal must lie this far inside [q_min, q_max]
+  double at_pose_rad = 0.0;       //!< within this of a pose (every joint) the arm is there
+  Vec6 start_rad;                 //!< the experiment's start pose
+  Vec6 park_rad;                  //!< the boarding pose
+};
+
 struct ControllerConfig {
   RobotModel robot;
   IkParams ik;
+  MoveParams move;
 };
 
 //! KUKA KR 500 R2830 geometry with the calibrated head frame, the paper's
