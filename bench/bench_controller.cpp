@@ -62,6 +62,7 @@ void BM_IkCycle_Sec5Step(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(state.iterations() * static_cast<benchmark::IterationCount>(run.step_inputs.size()));
+  state.counters["cycles"] = static_cast<double>(run.step_inputs.size());
 }
 
 void BM_IkCycle_Sec5Controller(benchmark::State& state) {
@@ -75,6 +76,7 @@ void BM_IkCycle_Sec5Controller(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(state.iterations() * static_cast<benchmark::IterationCount>(run.controller_inputs.size()));
+  state.counters["cycles"] = static_cast<double>(run.controller_inputs.size());
 }
 
 }  // namespace

@@ -34,7 +34,7 @@ def medians(bench):
             continue
         name = b["run_name"]
         scale = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}[b.get("time_unit", "ns")]
-        counters = {k: v for k, v in b.items() if k in ("lock_passes", "locked_share", "scaled_share", "solver_errors")}
+        counters = {k: v for k, v in b.items() if k in ("lock_passes", "locked_share", "scaled_share", "solver_errors", "cycles")}
         out[name] = (b["cpu_time"] * scale, b["real_time"] * scale, counters)
     return out
 
@@ -336,6 +336,12 @@ def main():
         rc = t("BM_IkCycle_Sec5Controller") / t("BM_IkCycle_Sec5Step")
         L.append("| controller object + Smith predictor / bare ik_step (Section V at the 0.04 s delay) | sec5 "
                  "| **%.3f** | <= 1.10 | %s |" % (rc, "yes" if rc <= 1.10 else "**no**"))
+        # The controller adds the same bounded work to every cycle (one replay of a 64-target ring,
+        # the filter, the window, the bookkeeping): its WCET is ik_step's plus that per-cycle cost.
+        cycles = med["BM_IkCycle_Sec5Step"][2].get("cycles", 0.0) or 1.0
+        extra_us = max(0.0, (t("BM_IkCycle_Sec5Controller") - t("BM_IkCycle_Sec5Step")) / cycles / 1e3)
+        L.append("| compute WCET of the controller update: ik_step's bound above + its own per-cycle cost | adversarial "
+                 "| %.1f + %.3f us | < 50 us | %s |" % (bound, extra_us, "yes" if bound + extra_us < 50.0 else "**no**"))
     if insn_head:
         L.append(insn_head)
     L.append("")
@@ -362,7 +368,7 @@ def main():
     L.append("  robot's 0.04 s delay, recorded once; per iteration all of them, as bare `ik_step` calls on the")
     L.append("  inputs the controller gave it, and as `IkController::update` (the predictor's replay of its")
     L.append("  target history, the filter, the following-error window, the stop bookkeeping, the target),")
-    L.append("  a fresh controller each iteration. Times are per 1,666 cycles.")
+    L.append("  a fresh controller each iteration. Times are per run (counter `cycles`: its length).")
     L.append("- `BM_Kdl_*`: `CartToJnt` of KDL's `ChainIkSolverVel_wdls` (lambda 0.2, default eps and")
     L.append("  maxiter) and `ChainIkSolverVel_pinv` on the same KR 500 chain and the same configurations as")
     L.append("  `BM_IkCycle_*` (twist = J q_dot_prev); each call computes KDL's Jacobian and an SVD.")

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-# Turns a cms-ik run log (shared/design/log-format.md) into the PNGs of the paper's
+# Turns a cms-ik run log (docs/log-format.md) into the PNGs of the paper's
 # Figs. 5-7: task velocities, joint velocity/acceleration saturation and sigmas, q(t).
 """Plot a cms-ik run log as the paper's Figs. 5, 6 and 7.
 
@@ -35,7 +35,7 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the machine
     sys.exit(f"plot_log.py: {e}; install python3-matplotlib (tools/setup-deps.sh)")
 
-# The paper's limits and epsilon (shared/design/robot-model.md, "Limits [PAPER]";
+# The paper's limits and epsilon (docs/robot-model.md, "Limits";
 # the same numbers as core/src/robot_model.cpp). Used only when no
 # --limits-from-config is given; deg, deg/s, deg/s^2 here, converted below.
 PAPER_Q_MIN_DEG = [-130, -128, -30, -180, -58, -180]

@@ -1,5 +1,5 @@
 // Forward kinematics, task value and analytic Jacobians of the serial chain.
-// Conventions: shared/design/robot-model.md (joint offsets, local axes, RPY).
+// Conventions: docs/robot-model.md (joint offsets, local axes, RPY).
 #include "cms/core/kinematics.hpp"
 
 #include "cms/core/angles.hpp"

@@ -1,5 +1,5 @@
 // Built-in configuration: the paper's limits and tuning, the KR 500 geometry
-// and calibrated head frame of shared/design/robot-model.md.
+// and calibrated head frame of docs/robot-model.md.
 #include "cms/core/robot_model.hpp"
 
 namespace cms::core {

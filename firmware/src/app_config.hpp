@@ -14,7 +14,7 @@ struct SimDriveSettings {
   double quantum_rad = 0.0;   //!< measurement quantisation step; 0 = none
 };
 
-//! The CANopen CiA 402 drive (`--drive can`): ../shared/design/can-protocol.md's
+//! The CANopen CiA 402 drive (`--drive can`): docs/can-protocol.md's
 //! configurable values, defaults as the document gives them.
 struct CanDriveSettings {
   int node_base = 1;                 //!< joint Ai is node node_base + i - 1

@@ -205,7 +205,7 @@ std::string main_help() {
              "  cms-ik --help              show this text\n"
              "  cms-ik --version           print the version\n"
              "\n"
-             "'cms-ik simulate --help' and 'cms-ik run --help' list their options.\n"
+             "'cms-ik simulate --help', 'cms-ik run --help' and 'cms-ik move --help' list their options.\n"
              "Exit codes: 0 success; 1 a run failed while writing its output; 2 bad command line, configuration\n"
              "or input file (nothing was run); run also: 1 its safe stop timed out, 3 drive fault (a joint\n"
              "that does not follow its targets included), 4 the reference stream stopped, 5 it never\n"

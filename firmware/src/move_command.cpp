@@ -5,8 +5,6 @@
 #include "exit_codes.hpp"
 #include "number_text.hpp"
 #include "run_command.hpp"
-#include "rt/rt_summary.hpp"
-#include "rt/run_session.hpp"
 #include "text_cat.hpp"
 
 #include "cms/core/robot_model.hpp"
@@ -167,13 +165,7 @@ int run_move_cli(std::span<const std::string_view> args, std::FILE* out, std::FI
   o.move_speed = own.move_speed;
   if (o.log_file == RunOptions{}.log_file) o.log_file = "cms-ik-move-log.csv";
   if (o.summary_file == RunOptions{}.summary_file) o.summary_file = "cms-ik-move-summary.json";
-  const RunResult r = run_session(o, err);
-  if (!r.command.error.empty()) std::fprintf(err, "%s\n", as_move(r.command.error).c_str());
-  if (r.command.summary && !o.quiet) {
-    print_summary(*r.command.summary, out);
-    if (r.rt) print_rt_summary(*r.rt, out);
-  }
-  return r.command.exit_code;
+  return run_and_print(o, out, err, as_move);
 }
 
 }  // namespace cms::app

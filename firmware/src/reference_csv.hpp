@@ -1,4 +1,4 @@
-// Recorded trajectories (--reference FILE.csv), per shared/design/reference-stream.md:
+// Recorded trajectories (--reference FILE.csv), per docs/reference-stream.md:
 // strict parsing with file:line:column diagnostics, linear interpolation at any time.
 #pragma once
 

@@ -285,9 +285,9 @@ std::string run_help() {
                                        std::to_string(loop.max_consecutive_overruns), ")"));
   h += help_line("--no-compensation", "switch off the locked-joint compensation of eq. (10) (default: on)");
   h += "Poses (joint-space moves as cms-ik move makes them; cms-ik move --help):\n";
-  h += help_line("--approach", cat("when the arm is not at the start pose (move.start_rad, within ",
-                                   fmt("%g", core::rad2deg(cfg.move.at_pose_rad)),
-                                   " deg per joint),\nmove there first, then follow the reference from its t = 0"));
+  h += help_line("--approach", cat("when the arm is not at the start pose (the scenario's, else\n"
+                                   "move.start_rad; within ", fmt("%g", core::rad2deg(cfg.move.at_pose_rad)),
+                                   " deg per joint), move there first,\nthen follow the reference from its t = 0"));
   h += help_line("--park", "after the final stop at rest of a completed run (or an ended --udp stream),\n"
                            "move to the park pose (move.park_rad); not after a signal or a fault");
   h += help_line("--sim-start-deg", "where the simulated arm starts, A1..A6 in degrees (default: the\n"
@@ -343,8 +343,14 @@ int run_run_cli(std::span<const std::string_view> args, std::FILE* out, std::FIL
     std::fputs(run_help().c_str(), out);
     return kExitOk;
   }
+  return run_and_print(o, out, err);
+}
+
+int run_and_print(const RunOptions& o, std::FILE* out, std::FILE* err, std::string (*message)(std::string)) {
   const RunResult r = run_session(o, err);
-  if (!r.command.error.empty()) std::fprintf(err, "%s\n", r.command.error.c_str());
+  if (!r.command.error.empty()) {
+    std::fprintf(err, "%s\n", (message != nullptr ? message(r.command.error) : r.command.error).c_str());
+  }
   if (r.command.summary && !o.quiet) {
     print_summary(*r.command.summary, out);
     if (r.rt) print_rt_summary(*r.rt, out);

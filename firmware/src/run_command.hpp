@@ -20,6 +20,10 @@ std::string run_help();
 //! The longest delay model the predictor's target history can replay (core::kMaxPredictorDelayCycles).
 double max_predictor_delay_s();
 
+//! Runs the session of `o`, prints its error (through `message`, which may reword it for another
+//! subcommand; null: as it is) and, unless --quiet, its summary; returns the exit code.
+int run_and_print(const RunOptions& o, std::FILE* out, std::FILE* err, std::string (*message)(std::string) = nullptr);
+
 //! `cms-ik run ARGS`: returns the process exit code.
 int run_run_cli(std::span<const std::string_view> args, std::FILE* out, std::FILE* err);
 

@@ -1,4 +1,4 @@
-// The per-cycle run log of shared/design/log-format.md (CSV, fixed column order,
+// The per-cycle run log of docs/log-format.md (CSV, fixed column order,
 // %.17g numbers), shared by every way of running the controller.
 #pragma once
 

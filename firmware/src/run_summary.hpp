@@ -1,4 +1,4 @@
-// The run summary of shared/design/log-format.md: figures accumulated cycle by
+// The run summary of docs/log-format.md: figures accumulated cycle by
 // cycle, written as JSON for tools and printed as a short block for a person.
 #pragma once
 

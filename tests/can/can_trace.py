@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Checks a `candump -L` trace of a cms-ik CAN run against ../shared/design/can-protocol.md.
+"""Checks a `candump -L` trace of a cms-ik CAN run against docs/can-protocol.md.
 
 Reads the trace (what was on the wire, independent of the controller's own log) and checks:
   --cyclic        the cyclic phase (first to last SYNC) has per SYNC period exactly one SYNC, one

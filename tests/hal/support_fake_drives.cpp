@@ -1,5 +1,5 @@
 // Six scripted CiA 402 drives for CanDrive's unit tests (see support_fake_drives.hpp):
-// the drive side of ../shared/design/can-protocol.md, zero structural delay.
+// the drive side of docs/can-protocol.md, zero structural delay.
 #include "support_fake_drives.hpp"
 
 namespace cms::test {

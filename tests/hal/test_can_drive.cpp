@@ -1,5 +1,5 @@
 // Unit tests of CanDrive against six scripted drives on a LoopbackMedium: the frames of
-// ../shared/design/can-protocol.md (start-up, cycle, stop), its faults and their messages.
+// docs/can-protocol.md (start-up, cycle, stop), its faults and their messages.
 #include "cms/hal/canopen/can_drive.hpp"
 
 #include "alloc_counter.hpp"

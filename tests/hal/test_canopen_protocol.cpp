@@ -1,5 +1,5 @@
 // Unit tests of the CANopen frame encoders/decoders, byte for byte against
-// ../shared/design/can-protocol.md ("Frames") and CiA 301 expedited SDO.
+// docs/can-protocol.md and CiA 301 expedited SDO.
 #include "cms/hal/canopen/protocol.hpp"
 
 #include <doctest/doctest.h>

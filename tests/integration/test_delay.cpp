@@ -149,7 +149,9 @@ TEST_CASE("plant = model = 0.04 s: every scenario commands the undelayed traject
 }
 
 TEST_CASE("mismatch: plant 0.030 s and 0.052 s against the model's 0.04 s, on paper-sec5") {
-  for (const auto& [plant, primary_max_deg] : {std::pair{0.030, 0.5}, std::pair{0.052, 0.75}}) {
+  for (const auto& c : {std::pair{0.030, 0.5}, std::pair{0.052, 0.75}}) {
+    const double plant = c.first;  // not a structured binding: doctest's CAPTURE takes it in a lambda
+    const double primary_max_deg = c.second;
     CAPTURE(plant);
     app::RunSummary s;
     const test::LogTable log = simulate("paper-sec5", plant, kRobotDelay_s, &s);

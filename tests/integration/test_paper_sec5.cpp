@@ -23,7 +23,7 @@ using core::rad2deg;
 
 namespace {
 
-// The acceptance table of shared/design/robot-model.md (windows, not model numbers).
+// The acceptance table of docs/robot-model.md (windows, not model numbers).
 constexpr double kRdotNominal_m_s = 0.25;
 constexpr double kRdotTol_m_s = 0.005;
 constexpr double kRdotWindowFrom_s = 1.0;

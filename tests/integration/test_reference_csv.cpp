@@ -1,5 +1,5 @@
 // Recorded references (--reference FILE.csv) against the contract of
-// shared/design/reference-stream.md: parsing, interpolation, every rejection with its place.
+// docs/reference-stream.md: parsing, interpolation, every rejection with its place.
 #include "reference_csv.hpp"
 
 #include "temp_dir.hpp"

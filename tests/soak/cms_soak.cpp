@@ -359,88 +359,80 @@ int main(int argc, char** argv) {
     test::AllocScope heap;  // from here to the end of the run: zero allocations
     std::uint64_t executed = 0;
     for (std::uint64_t session = 0; session < n_sessions; ++session) {
-    // On the stack, no heap: a fresh reference (its time restarts with each session) and loop.
-    test::SoakReference reference(cfg, q_start, opt.seed + session);
-    w.reference = &reference;
-    app::RtLoop loop(w);
-    bool more = loop.start();
-    bool first_record = true;
-    while (more) {
-      core::work_counters() = core::WorkCounters{};
-      const auto t0 = std::chrono::steady_clock::now();
-      more = loop.step();
-      const auto t1 = std::chrono::steady_clock::now();
-      if (drive.cycle() != plant_cycle) {  // the plant advanced one period: a new executed sample
-        plant_cycle = drive.cycle();
-        executed_checker.check(drive.plant_position_rad());
-      }
-      block_pairs += check_work(core::work_counters(), executed, work);
-      samples[n_samples++] = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
-      ++executed;
+      // On the stack, no heap: a fresh reference (its time restarts with each session) and loop.
+      test::SoakReference reference(cfg, q_start, opt.seed + session);
+      w.reference = &reference;
+      app::RtLoop loop(w);
+      bool more = loop.start();
+      bool first_record = true;
+      while (more) {
+        core::work_counters() = core::WorkCounters{};
+        const auto t0 = std::chrono::steady_clock::now();
+        more = loop.step();
+        const auto t1 = std::chrono::steady_clock::now();
+        if (drive.cycle() != plant_cycle) {  // the plant advanced one period: a new executed sample
+          plant_cycle = drive.cycle();
+          executed_checker.check(drive.plant_position_rad());
+        }
+        block_pairs += check_work(core::work_counters(), executed, work);
+        samples[n_samples++] = std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count();
+        ++executed;
 
-      app::CycleRecord r;
-      while (ring->try_pop(r)) {
-        order_ok = order_ok && (first_record || r.cycle > last_record_cycle);
-        if (first_record) {
-          wrist[session][0] = core::rad2deg(r.q_meas_rad(3));
-          wrist[session][1] = core::rad2deg(r.q_meas_rad(5));
+        app::CycleRecord r;
+        while (ring->try_pop(r)) {
+          order_ok = order_ok && (first_record || r.cycle > last_record_cycle);
+          if (first_record) {
+            wrist[session][0] = core::rad2deg(r.q_meas_rad(3));
+            wrist[session][1] = core::rad2deg(r.q_meas_rad(5));
+          }
+          if (r.ctl.phase == app::LoopPhase::Running) {  // the last following cycle wins
+            wrist[session][2] = core::rad2deg(r.q_meas_rad(3));
+            wrist[session][3] = core::rad2deg(r.q_meas_rad(5));
+          }
+          first_record = false;
+          last_record_cycle = r.cycle;
+          ++records;
+          checker.check(r);
+          note_status(r.ctl.diag.status, seen);
         }
-        if (r.ctl.phase == app::LoopPhase::Running) {  // the last following cycle wins
-          wrist[session][2] = core::rad2deg(r.q_meas_rad(3));
-          wrist[session][3] = core::rad2deg(r.q_meas_rad(5));
-        }
-        first_record = false;
-        last_record_cycle = r.cycle;
-        ++records;
-        checker.check(r);
-        note_status(r.ctl.diag.status, seen);
-      }
 
-      if (executed % opt.rss_every == 0 || executed == warm_cycles || !more) {
-        const long rss = rss_pages();
-        ++rss_samples;
-        if (executed == warm_cycles) rss_warm = rss;
-        if (rss_warm >= 0 && executed > warm_cycles) {
-          rss_max_after_warm = std::max(rss_max_after_warm, rss);
-          rss_min_after_warm = rss_min_after_warm < 0 ? rss : std::min(rss_min_after_warm, rss);
+        if (executed % opt.rss_every == 0 || executed == warm_cycles || !more) {
+          const long rss = rss_pages();
+          ++rss_samples;
+          if (executed == warm_cycles) rss_warm = rss;
+          if (rss_warm >= 0 && executed > warm_cycles) {
+            rss_max_after_warm = std::max(rss_max_after_warm, rss);
+            rss_min_after_warm = rss_min_after_warm < 0 ? rss : std::min(rss_min_after_warm, rss);
+          }
+        }
+        if (n_samples == samples.size() || !more) {
+          if (n_block < blocks.size()) {
+            BlockStats& b = blocks[n_block];
+            b.first_cycle = executed - n_samples;
+            b.cycles = n_samples;
+            b.mean_pairs = static_cast<double>(block_pairs) / static_cast<double>(n_samples);
+            b.rss_pages = rss_pages();
+            summarise(samples.data(), n_samples, b);
+            ++n_block;
+          }
+          n_samples = 0;
+          block_pairs = 0;
         }
       }
-      if (n_samples == samples.size() || !more) {
-        if (n_block < blocks.size()) {
-          BlockStats& b = blocks[n_block];
-          b.first_cycle = executed - n_samples;
-          b.cycles = n_samples;
-          b.mean_pairs = static_cast<double>(block_pairs) / static_cast<double>(n_samples);
-          b.rss_pages = rss_pages();
-          summarise(samples.data(), n_samples, b);
-          ++n_block;
-        }
-        n_samples = 0;
-        block_pairs = 0;
-      }
-    }
-    const app::LoopOutcome o = loop.finish();
-    const bool ok = o.reason == app::ExitReason::Completed && o.stopped_at_rest &&
-                    (opt.sessions == 0 || (o.approach_done && o.park_done));
-    sessions_ok += ok ? 1U : 0U;
-    const test::SoakReference::Stats& st = reference.stats();
-    rs.segments += st.segments;
-    rs.easy_segments += st.easy_segments;
-    rs.feasible_segments += st.feasible_segments;
-    rs.infeasible_segments += st.infeasible_segments;
-    rs.jumps += st.jumps;
-    rs.holds += st.holds;
-    rs.invalid_cycles += st.invalid_cycles;
-    rs.nan_samples += st.nan_samples;
-    // The run's figures: counters summed over the sessions, the rest of the last one.
-    const app::LoopCounters total = out.counters;
-    out = o;
-    out.counters.cycles += total.cycles;
-    out.counters.overruns += total.overruns;
-    out.counters.dropped_records += total.dropped_records;
-    out.counters.stop_cycles += total.stop_cycles;
-    out.counters.brake_cycles += total.brake_cycles;
-    out.drive_stats = drive.stats();
+      const app::LoopOutcome o = loop.finish();
+      const bool ok = o.reason == app::ExitReason::Completed && o.stopped_at_rest &&
+                      (opt.sessions == 0 || (o.approach_done && o.park_done));
+      sessions_ok += ok ? 1U : 0U;
+      rs += reference.stats();
+      // The run's figures: counters summed over the sessions, the rest of the last one.
+      const app::LoopCounters total = out.counters;
+      out = o;
+      out.counters.cycles += total.cycles;
+      out.counters.overruns += total.overruns;
+      out.counters.dropped_records += total.dropped_records;
+      out.counters.stop_cycles += total.stop_cycles;
+      out.counters.brake_cycles += total.brake_cycles;
+      out.drive_stats = drive.stats();
     }
     allocations = heap.allocations();
     alloc_bytes = heap.bytes();

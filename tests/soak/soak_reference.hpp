@@ -26,6 +26,18 @@ class SoakReference final : public app::CycleReference {
     std::uint64_t holds = 0;
     std::uint64_t invalid_cycles = 0;       //!< samples with valid = false
     std::uint64_t nan_samples = 0;          //!< samples with a NaN coordinate (the IK must reject them)
+
+    Stats& operator+=(const Stats& o) noexcept {
+      segments += o.segments;
+      easy_segments += o.easy_segments;
+      feasible_segments += o.feasible_segments;
+      infeasible_segments += o.infeasible_segments;
+      jumps += o.jumps;
+      holds += o.holds;
+      invalid_cycles += o.invalid_cycles;
+      nan_samples += o.nan_samples;
+      return *this;
+    }
   };
 
   //! q_neutral: the start pose, on the IK branch the run stays on (CLIK follows continuously).

@@ -7,13 +7,15 @@
 #    RestrictRealtime= or PrivateNetwork= (each forbids a run: lowering the score that way must
 #    not pass);
 #  - `systemd-analyze security --offline=yes` scores it above the threshold (the stated score).
-# Run by ctest (label unit): check-service-unit.sh [UNIT] [THRESHOLD], THRESHOLD in tenths (15 = 1.5).
+# Run by ctest (label unit): check-service-unit.sh [UNIT] [THRESHOLD] [CMS_IK], THRESHOLD in tenths
+# (15 = 1.5), CMS_IK the built program that verify checks the unit starts (default /bin/true).
 set -uo pipefail
 here="${BASH_SOURCE[0]%/*}"
 [ "$here" != "${BASH_SOURCE[0]}" ] || here=.
 unit="${1:-$here/../../firmware/deploy/cms-ik.service}"
 # The exposure score stated in docs/DEPLOY.md ("Sandbox"), in tenths as --threshold takes it.
 threshold="${2:-15}"
+exe="${3:-/bin/true}"
 fails=0
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 
@@ -112,10 +114,18 @@ elif [ "$mode" = deny ]; then
   for c in $needed; do [ -z "${filter[$c]+x}" ] || fail "SystemCallFilter= denies $c"; done
 fi
 
-# --- Syntax: verify a copy whose ExecStart exists on this machine (the real one is on the target).
+# --- Syntax, and that it starts the program: verify a copy whose ExecStart is this build's cms-ik
+# (installed on the target as /usr/local/bin/cms-ik).
 tmp=$(mktemp -d) || exit 1
 trap 'rm -rf "$tmp"' EXIT
-sed 's#^ExecStart=/usr/local/bin/cms-ik #ExecStart=/bin/true #' "$unit" >"$tmp/cms-ik.service"
+[ -x "$exe" ] || fail "$exe: not an executable to verify the unit with"
+grep -q '^ExecStart=/usr/local/bin/cms-ik run ' "$unit" || fail "ExecStart does not start /usr/local/bin/cms-ik run"
+# A bind beyond loopback is refused without the stream's key (exit 2): the unit must give one.
+exec_line=$(sed -n '/^ExecStart=/,/[^\\]$/p' "$unit" | tr -d '\\\n')
+if [[ "$exec_line" =~ --udp[[:space:]=]+([0-9.]+): ]] && [[ "${BASH_REMATCH[1]}" != 127.* ]]; then
+  [[ "$exec_line" == *--udp-key* ]] || fail "ExecStart binds --udp ${BASH_REMATCH[1]} without --udp-key: cms-ik refuses that"
+fi
+sed "s#^ExecStart=/usr/local/bin/cms-ik #ExecStart=$exe #" "$unit" >"$tmp/cms-ik.service"
 verify=$(systemd-analyze verify --man=no "$tmp/cms-ik.service" 2>&1)
 complaints=$(printf '%s\n' "$verify" | grep -F "$tmp/cms-ik.service")
 [ -z "$complaints" ] || fail "systemd-analyze verify:"$'\n'"${complaints//$tmp\//}"

@@ -100,7 +100,9 @@ TEST_CASE("model = plant: the commands are those of the undelayed loop, bit for 
 
 TEST_CASE("mismatch: q^ = target_k + (p(t_k - d) - p(t_k - d^)), p replayed independently from the time axis") {
   const double Ts = core::paper_default().ik.Ts_s;
-  for (const auto& [d_model, d_plant] : {std::pair{0.04, 0.052}, std::pair{0.04, 0.030}, std::pair{0.05, 0.0}}) {
+  for (const auto& delays : {std::pair{0.04, 0.052}, std::pair{0.04, 0.030}, std::pair{0.05, 0.0}}) {
+    const double d_model = delays.first;  // not a structured binding: doctest's CAPTURE takes it in a lambda
+    const double d_plant = delays.second;
     CAPTURE(d_model);
     CAPTURE(d_plant);
     const Loop L = run(d_model, d_plant, 300);

@@ -7,7 +7,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   # The deployed unit's sandbox (docs/DEPLOY.md): its systemd-analyze security score may not rise,
   # and what the controller needs (RT limits, AF_CAN/AF_INET, its system calls) may not go.
   add_test(NAME service_unit_security COMMAND ${PROJECT_SOURCE_DIR}/tests/unit/check-service-unit.sh
-                                              ${PROJECT_SOURCE_DIR}/firmware/deploy/cms-ik.service)
+                                              ${PROJECT_SOURCE_DIR}/firmware/deploy/cms-ik.service 15 $<TARGET_FILE:cms-ik>)
   set_tests_properties(service_unit_security PROPERTIES LABELS unit)
 endif()
 cms_add_test(NAME test_platform LABEL unit SOURCES unit/test_platform.cpp)

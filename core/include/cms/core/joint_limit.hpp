@@ -1,5 +1,5 @@
 // Last-moment joint-limit stop, eqs. (8)-(9), in the chatter-free discrete form
-// of shared/design/robot-model.md: a speed cap that shrinks to 0 at the limit.
+// of docs/IK.md: a speed cap that shrinks to 0 at the limit.
 #pragma once
 
 #include "cms/core/velocity_box.hpp"

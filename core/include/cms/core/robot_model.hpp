@@ -1,5 +1,5 @@
 // The one place the robot's geometry, limits and the IK's tuning live.
-// paper_default() holds the values of the paper and of shared/design/robot-model.md.
+// paper_default() holds the values of the paper and of docs/robot-model.md.
 #pragma once
 
 #include "cms/core/angles.hpp"

@@ -1,5 +1,5 @@
 // SimRobot: the robot controller without a robot. Six CiA 402 CSP drives on one CAN
-// bus (../shared/design/can-protocol.md, "What the simulated drive does"), on SimDrive plants.
+// bus (docs/can-protocol.md), on SimDrive plants.
 #pragma once
 
 #include "cms/hal/can/can_bus.hpp"

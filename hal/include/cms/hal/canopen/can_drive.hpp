@@ -1,5 +1,5 @@
 // CanDrive: the Drive behind which the loop runs a CANopen CiA 402 arm (six CSP drives),
-// as ../shared/design/can-protocol.md specifies: start-up, cyclic SYNC/TPDO/RPDO, faults.
+// as docs/can-protocol.md specifies: start-up, cyclic SYNC/TPDO/RPDO, faults.
 #pragma once
 
 #include "cms/hal/can/can_bus.hpp"

@@ -1,4 +1,4 @@
-// CANopen (CiA 301) frames of the drive bus, exactly as ../shared/design/can-protocol.md
+// CANopen (CiA 301) frames of the drive bus, exactly as docs/can-protocol.md
 // specifies them: COB-IDs, pure encoders and decoders, no state, no I/O.
 #pragma once
 
