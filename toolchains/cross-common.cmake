@@ -14,8 +14,13 @@ set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 
 # ctest (and doctest_discover_tests at build time) run target binaries through qemu-user;
-# -L makes the target's dynamic loader and libc the ones qemu maps.
-set(CMAKE_CROSSCOMPILING_EMULATOR ${CMS_CROSS_QEMU} -L /usr/${CMS_CROSS_TRIPLE})
+# -L makes the target's dynamic loader and libc the ones qemu maps. The loader's own search
+# path starts at /lib/<triple>, which is not under -L: qemu falls back to the host's, where
+# Debian multiarch (libsodium-dev:<arch> pulls in libc6:<arch>) has a libc of another build
+# than the cross loader; mixed, a forked child hung in abort(). LD_LIBRARY_PATH keeps the
+# libraries with the loader they came with.
+set(CMAKE_CROSSCOMPILING_EMULATOR ${CMS_CROSS_QEMU} -L /usr/${CMS_CROSS_TRIPLE}
+    -E LD_LIBRARY_PATH=/usr/${CMS_CROSS_TRIPLE}/lib)
 
 # Header-only dependencies are the host's Debian packages: they hold no target code. Their
 # configs live outside the target root, so their directories are given explicitly. Eigen's

@@ -338,7 +338,10 @@ def main():
                  "| **%.3f** | <= 1.10 | %s |" % (rc, "yes" if rc <= 1.10 else "**no**"))
         # The controller adds the same bounded work to every cycle (one replay of a 64-target ring,
         # the filter, the window, the bookkeeping): its WCET is ik_step's plus that per-cycle cost.
-        cycles = med["BM_IkCycle_Sec5Step"][2].get("cycles", 0.0) or 1.0
+        # Cycles per run: the benchmark's counter, else from its items (one per cycle) per second.
+        step = next((b for b in bench["benchmarks"] if b.get("run_name") == "BM_IkCycle_Sec5Step"
+                     and b.get("aggregate_name") == "median"), {})
+        cycles = step.get("cycles") or step.get("items_per_second", 0.0) * t("BM_IkCycle_Sec5Step") / 1e9 or 1.0
         extra_us = max(0.0, (t("BM_IkCycle_Sec5Controller") - t("BM_IkCycle_Sec5Step")) / cycles / 1e3)
         L.append("| compute WCET of the controller update: ik_step's bound above + its own per-cycle cost | adversarial "
                  "| %.1f + %.3f us | < 50 us | %s |" % (bound, extra_us, "yes" if bound + extra_us < 50.0 else "**no**"))

@@ -241,9 +241,12 @@ def main():
             sys.exit("instruction_counts: qemu plugin and callgrind disagree on x86-64 (max |d| = %d)"
                      % result["crosscheck_x86"]["max_abs_difference"])
 
-        for arch, binary, qemu, nm in (("aarch64", a.aarch64, ["qemu-aarch64", "-L", "/usr/aarch64-linux-gnu"],
+        # As toolchains/cross-common.cmake's emulator: the cross libraries with the cross loader.
+        for arch, binary, qemu, nm in (("aarch64", a.aarch64, ["qemu-aarch64", "-L", "/usr/aarch64-linux-gnu",
+                                                               "-E", "LD_LIBRARY_PATH=/usr/aarch64-linux-gnu/lib"],
                                         "aarch64-linux-gnu-nm"),
-                                       ("armhf", a.armhf, ["qemu-arm", "-L", "/usr/arm-linux-gnueabihf"],
+                                       ("armhf", a.armhf, ["qemu-arm", "-L", "/usr/arm-linux-gnueabihf",
+                                                           "-E", "LD_LIBRARY_PATH=/usr/arm-linux-gnueabihf/lib"],
                                         "arm-linux-gnueabihf-nm")):
             if not binary:
                 continue
