@@ -321,7 +321,7 @@ int main(int argc, char** argv) {
   }
   // The wrist (A4, A6) at each session's start and at the end of its following: whether the
   // sessions wind it onto its stops (the 33 h soak without moves did).
-  std::vector<std::array<double, 4>> wrist(n_sessions, std::array<double, 4>{});
+  std::vector<std::array<double, 4>> wrist(static_cast<std::size_t>(n_sessions), std::array<double, 4>{});
   std::uint64_t sessions_ok = 0;
   test::SoakReference::Stats rs{};
 
@@ -365,6 +365,7 @@ int main(int argc, char** argv) {
       app::RtLoop loop(w);
       bool more = loop.start();
       bool first_record = true;
+      std::array<double, 4>& wrist_now = wrist[static_cast<std::size_t>(session)];
       while (more) {
         core::work_counters() = core::WorkCounters{};
         const auto t0 = std::chrono::steady_clock::now();
@@ -382,12 +383,12 @@ int main(int argc, char** argv) {
         while (ring->try_pop(r)) {
           order_ok = order_ok && (first_record || r.cycle > last_record_cycle);
           if (first_record) {
-            wrist[session][0] = core::rad2deg(r.q_meas_rad(3));
-            wrist[session][1] = core::rad2deg(r.q_meas_rad(5));
+            wrist_now[0] = core::rad2deg(r.q_meas_rad(3));
+            wrist_now[1] = core::rad2deg(r.q_meas_rad(5));
           }
           if (r.ctl.phase == app::LoopPhase::Running) {  // the last following cycle wins
-            wrist[session][2] = core::rad2deg(r.q_meas_rad(3));
-            wrist[session][3] = core::rad2deg(r.q_meas_rad(5));
+            wrist_now[2] = core::rad2deg(r.q_meas_rad(3));
+            wrist_now[3] = core::rad2deg(r.q_meas_rad(5));
           }
           first_record = false;
           last_record_cycle = r.cycle;
